@@ -159,3 +159,32 @@ def test_unknown_quantity_is_named_before_the_sweep():
     check_quantity(m, "dte_ptp_um")
     with pytest.raises(ConfigError, match="lyapunov"):
         check_quantity(geardyn.load("paper"), "lyapunov")
+
+
+def test_train_block_kernel_statistics_per_mesh_equal_the_series():
+    """The generated block kernel (16 lanes at a time, the sweeps' path) accumulates each
+    mesh's statistics in its own lane loop after the step: every lane's and every mesh's sums,
+    extremes and impacts against its stored series, on a two-mesh train whose meshes lose
+    contact (so that the split steps' statistics are exercised too)."""
+    from geardyn.numerics import integrators
+    from geardyn.numerics.codegen import BLOCK
+    m = geardyn.load("examples/idler_train.toml")
+    rk4 = integrators.get("rk4")
+    omegas = np.linspace(0.6, 1.6, BLOCK + 3)
+    r = rk4.run_lanes([m.system], omegas, periods=12, transient=30, store=True,
+                      options=rk4.options(steps_per_period=64), check=False)
+    assert len(m.system.meshes) == 2 and (r.status == 0).all()
+    impacts = np.zeros(2)
+    for i, w in enumerate(omegas):
+        res = r.result(i)
+        # the samples of the kept steps' ends; an impact is a step from the gap onto a
+        # flank, so its count takes the window's first sample as the first step's start
+        ref = series_mesh_stats(m.system, float(w), res.time[1:], res.series[1:])
+        steps = series_mesh_stats(m.system, float(w), res.time, res.series)
+        for mi in range(2):
+            st = res.mesh_stats[mi]
+            for k in STAT_KEYS:
+                want = (steps if k.startswith("impact") else ref)[mi][k]
+                assert _close(st[k], want, 1e-9), (i, mi, k, st[k], want)
+            impacts[mi] += st["impacts_drive"] + st["impacts_back"]
+    assert (impacts > 0).all() and r.split_steps.sum() > 0

@@ -454,11 +454,23 @@ class Generator:
         o(f"WK[{R['X']} * W + l] = 1.0 if crossed else 0.0", I)
         o("ncross += 1 if crossed else 0", I)
         # the statistics of a kept step that did not cross (a crossing lane's are taken after
-        # its split step)
+        # its split step), one lane loop per mesh after the step's loop: in the step's loop
+        # the accumulators of two meshes are more memory accesses than LLVM's dependence
+        # analysis follows, and it then leaves the whole loop scalar (a two-mesh train ran
+        # 2.5x slower per step than the pair)
+        I -= 1
+        o("if keep:", I)
         for mi, m in enumerate(s.meshes):
-            self._stats_lines(o, I, R, mi, f"nx{m.dof}", f"nv{m.dof}", f"x{m.dof}",
-                              "(keep & (not crossed))", f"ktC{mi}", f"evC{mi}", f"c_omg{mi}",
-                              f"c_txm{mi}")
+            si = mesh_src[mi]
+            o("for l in range(W):", I + 1)
+            J = I + 2
+            o(f"syo = WK[{src + 2 * m.dof} * W + l]", J)
+            o(f"sy = WK[{dst + 2 * m.dof} * W + l]", J)
+            o(f"syd = WK[{dst + 2 * m.dof + 1} * W + l]", J)
+            o(f"sok = WK[{R['X']} * W + l] == 0.0", J)
+            self._stats_lines(o, J, R, mi, "sy", "syd", "syo", "sok", f"TB[jc{si} + l]",
+                              f"TB[jc{si} + 4 * W + l]", f"WK[{R['omg'] + mi} * W + l]",
+                              f"WK[{R['txm'] + mi} * W + l]")
 
     def _split_fixup(self, o, I, tangent, R, src, dst, srcv, dstv, mesh_src, tq_src):
         """Redo the steps that crossed |y| = 1, split at the crossing (rare: scalar, by the
