@@ -13,7 +13,10 @@ Prints, for the same sweep:
    engineering quantities), write (sweep.nc) and plot (bifurcation.png and
    frequency_response.png, with matplotlib's import);
 3. the overhead of the command over its engine: warm wall time - compute (the target of the
-   issue that asked for this benchmark: about 0.6 s).
+   issue that asked for this benchmark: about 0.6 s);
+4. the floor of the stack: what a fresh process pays that imports numpy and numba, makes
+   numba's first call of a cached function, writes a first xarray Dataset with h5netcdf and
+   saves a first matplotlib figure (no geardyn), and the overhead beyond that floor.
 
 Nothing is asserted; the machine is printed first. The figures of one run are noisy on a shared
 machine: compare the rows of one run, not runs on different days.
@@ -92,6 +95,38 @@ print(json.dumps(T))
 '''
 
 
+#: what any command on this stack pays in a fresh process before doing its own work: the
+#: imports, numba's first call of a cached function (its start-up), a first xarray Dataset
+#: written with h5netcdf (with dask installed xarray imports dask.array and distributed on the
+#: way) and a first matplotlib figure saved as PNG
+FLOOR = r'''
+import json, os, sys, tempfile, time
+c = time.perf_counter(), time.process_time()
+import numpy as np
+import numba
+@numba.njit(cache=True)
+def f(x):
+    return x + 1.0
+f(1.0)
+import xarray as xr
+out = tempfile.mkdtemp()
+xr.Dataset({"y": ("omega", np.arange(400.0))}, coords={"omega": np.arange(400.0)}).to_netcdf(
+    os.path.join(out, "floor.nc"), engine="h5netcdf")
+import matplotlib
+matplotlib.use("Agg")
+from matplotlib.figure import Figure
+fig = Figure()
+fig.add_subplot().plot(np.arange(400.0))
+fig.savefig(os.path.join(out, "floor.png"), dpi=120)
+print(json.dumps([time.perf_counter() - c[0], time.process_time() - c[1]]))
+'''
+
+
+def dask_installed() -> bool:
+    import importlib.util
+    return importlib.util.find_spec("dask") is not None
+
+
 def command(n, periods, out):
     return [sys.executable, "-m", "geardyn.cli", "sweep", CFG, "--omega", "0.5", "2.5", str(n),
             "--periods", str(periods), "--transient", "200", "--out", out]
@@ -124,6 +159,16 @@ def main():
         warms = [timed_run(command(n, periods, f"{tmp}/out{i + 1}"), env)
                  for i in range(a.repeats)]
         warm = (min(w for w, _ in warms), min(c for _, c in warms))
+        floors = []
+        with tempfile.TemporaryDirectory() as ftmp:
+            fenv = dict(env, NUMBA_CACHE_DIR=f"{ftmp}/numba")
+            script = Path(ftmp) / "floor.py"  # numba caches functions of files only
+            script.write_text(FLOOR)
+            for _ in range(a.repeats + 1):  # the first fills the floor's own numba cache
+                p = subprocess.run([sys.executable, str(script)], env=fenv, check=True,
+                                   capture_output=True, text=True, cwd=ftmp)
+                floors.append(json.loads(p.stdout.strip().splitlines()[-1]))
+        floor = (min(f[0] for f in floors[1:]), min(f[1] for f in floors[1:]))
         rows = []
         for _ in range(a.repeats):
             p = subprocess.run([sys.executable, "-c", PHASES, str(n), str(periods), CFG],
@@ -142,6 +187,12 @@ def main():
     print(f"overhead of the command over its engine (warm - compute): wall "
           f"{warm[0] - best['compute'][0]:.2f} s, CPU {warm[1] - best['compute'][1]:.2f} s "
           "(target about 0.6 s)")
+    print(f"the stack's own floor (a fresh process: numpy, numba's first cached call, a first "
+          f"xarray Dataset written with h5netcdf, a first matplotlib PNG; dask installed: "
+          f"{dask_installed()}): wall {floor[0]:.2f} s, CPU {floor[1]:.2f} s")
+    print(f"geardyn's own overhead (overhead - floor): wall "
+          f"{warm[0] - best['compute'][0] - floor[0]:.2f} s, CPU "
+          f"{warm[1] - best['compute'][1] - floor[1]:.2f} s")
 
 
 if __name__ == "__main__":
