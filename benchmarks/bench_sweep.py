@@ -28,7 +28,6 @@
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import math
 import subprocess
@@ -40,6 +39,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from baseline import pair_kernels_v01
 from machine import print_machine
 
 import geardyn
@@ -50,7 +50,6 @@ from geardyn.numerics.compiled import kernels
 from geardyn.numerics.integrators import raise_for_status
 from geardyn.numerics.integrators.rk4 import check_steps
 
-_BASELINE = Path(__file__).resolve().parent / "baseline" / "pair_kernels_v01.py"
 
 #: the coupled case of the core tests: contact loss, friction, stiffness fluctuation
 CASE = {"k11": 0.8, "k22": 1.2, "k33": 0.9, "k44": 1.4, "xi11": 0.02, "xi22": 0.02,
@@ -74,14 +73,7 @@ def sweep_throughput(n, periods, transient, repeats=2):
 
 def baseline_kernels():
     """geardyn 0.1's pair kernels (frozen under benchmarks/baseline/), compiled once."""
-    name = "geardyn_pair_kernels_v01"
-    if name in sys.modules:
-        return sys.modules[name]
-    spec = importlib.util.spec_from_file_location(name, _BASELINE)
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[name] = mod  # numba's cache records the module by name
-    spec.loader.exec_module(mod)
-    return mod
+    return pair_kernels_v01()
 
 
 def kernel_comparison(n, periods, transient, repeats=5):

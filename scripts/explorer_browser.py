@@ -1,5 +1,6 @@
 """Drive ``geardyn explore`` in the system's headless Chromium (Playwright): the helpers of
-``scripts/explorer_screenshots.py`` and ``benchmarks/bench_explorer.py``.
+``scripts/explorer_screenshots.py``, ``benchmarks/bench_explorer.py`` and
+``tests/test_explorer_browser.py``.
 
 Needs ``pip install -e ".[test]"`` (panel, playwright) and Chromium from the OS packages
 (``apt-get install chromium``); no browser is downloaded."""
@@ -19,18 +20,21 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 CHROMIUM = os.environ.get("GEARDYN_CHROMIUM") or shutil.which("chromium") or "/usr/bin/chromium"
+#: a downloaded browser build is not used: the system Chromium, with nothing of its own online
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
         "--disable-component-update", "--disable-sync", "--no-first-run"]
 
 
-@contextlib.contextmanager
-def explorer_server(config: str = "paper", timeout: float = 120):
-    """``geardyn explore CONFIG --port 0 --no-browser`` in a child process; yields its URL."""
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(ROOT / "src"), env.get("PYTHONPATH", "")])
+def start_explorer(config: str = "paper", env: dict | None = None, stderr=None):
+    """``geardyn explore CONFIG --port 0 --no-browser`` started in a child process (this
+    checkout's ``src`` first on its path, ``env`` added to its environment, ``stderr`` as for
+    ``subprocess.Popen``); returns it with ``proc.lines`` (its stdout so far, read by a
+    thread) and ``proc.found`` (set once it printed its URL)."""
+    full = dict(os.environ, **(env or {}))
+    full["PYTHONPATH"] = os.pathsep.join([str(ROOT / "src"), full.get("PYTHONPATH", "")])
     proc = subprocess.Popen([sys.executable, "-m", "geardyn.cli", "explore", config, "--port",
-                             "0", "--no-browser"], stdout=subprocess.PIPE, text=True, env=env,
-                            cwd=ROOT)
+                             "0", "--no-browser"], stdout=subprocess.PIPE, stderr=stderr,
+                            text=True, env=full, cwd=ROOT)
     lines: list[str] = []
     found = threading.Event()
 
@@ -40,10 +44,23 @@ def explorer_server(config: str = "paper", timeout: float = 120):
             if "geardyn explore:" in line:
                 found.set()
     threading.Thread(target=read, daemon=True).start()
+    proc.lines, proc.found = lines, found
+    return proc
+
+
+def server_url(proc) -> str:
+    """The URL a started explorer printed: ``http://127.0.0.1:PORT/``."""
+    return re.search(r"http://127\.0\.0\.1:\d+/", "".join(proc.lines)).group(0)
+
+
+@contextlib.contextmanager
+def explorer_server(config: str = "paper", timeout: float = 120):
+    """The explorer of :func:`start_explorer`, stopped at the end; yields its URL."""
+    proc = start_explorer(config)
     try:
-        if not found.wait(timeout):
-            raise RuntimeError(f"the server did not start: {''.join(lines)}")
-        yield re.search(r"http://127\.0\.0\.1:\d+/", "".join(lines)).group(0)
+        if not proc.found.wait(timeout):
+            raise RuntimeError(f"the server did not start: {''.join(proc.lines)}")
+        yield server_url(proc)
     finally:
         proc.send_signal(signal.SIGTERM)
         try:

@@ -11,12 +11,9 @@ from __future__ import annotations
 import json
 import math
 import os
-import re
-import shutil
 import signal
 import subprocess
 import sys
-import threading
 import time
 import zipfile
 from pathlib import Path
@@ -24,7 +21,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-CHROMIUM = os.environ.get("GEARDYN_CHROMIUM") or shutil.which("chromium") or "/usr/bin/chromium"
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "scripts"))
+from explorer_browser import (ARGS, CHROMIUM, server_url, set_input,  # noqa: E402
+                              start_explorer, text)
+
 if not (Path(CHROMIUM).is_file() and os.access(CHROMIUM, os.X_OK)):
     pytest.skip(f"no system Chromium at {CHROMIUM} (apt-get install chromium, or set "
                 "GEARDYN_CHROMIUM; .ci/run installs it where it can)", allow_module_level=True)
@@ -32,17 +33,12 @@ if not (Path(CHROMIUM).is_file() and os.access(CHROMIUM, os.X_OK)):
 # the test extra's packages (pip install -e ".[test]"): missing, the tests fail, never skip
 from playwright import sync_api  # noqa: E402
 
-#: a downloaded browser build is not used: the system Chromium, with nothing of its own online
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-        "--disable-component-update", "--disable-sync", "--no-first-run"]
 #: the paper preset's speeds [rpm] (driving gear) where the classification differs
 PERIODIC_RPM, CHAOTIC_RPM = 9571.43, 11485.7
 #: the page's plots, by the names of their Bokeh data sources (geardyn-NAME)
 SOURCES = ("time", "spectrum", "phase", "poincare")
 #: seconds a page may take to show a result (the server compiles its kernels at start)
 READY_S = 240
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 # ---- the server and the browser ------------------------------------------------------------------
@@ -51,21 +47,7 @@ def server_process():
     """``geardyn explore paper --port 0 --no-browser`` started in a child process (the browser
     starts meanwhile). Its environment asks Bokeh for CDN resources: the server serves its own
     anyway."""
-    env = dict(os.environ, BOKEH_RESOURCES="cdn")
-    env["PYTHONPATH"] = os.pathsep.join([str(ROOT / "src"), env.get("PYTHONPATH", "")])
-    proc = subprocess.Popen([sys.executable, "-m", "geardyn.cli", "explore", "paper", "--port",
-                             "0", "--no-browser"], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, env=env, cwd=ROOT)
-    lines: list[str] = []
-    found = threading.Event()
-
-    def read():
-        for line in proc.stdout:
-            lines.append(line)
-            if "geardyn explore:" in line:
-                found.set()
-    threading.Thread(target=read, daemon=True).start()
-    proc.lines, proc.found = lines, found
+    proc = start_explorer("paper", env={"BOKEH_RESOURCES": "cdn"}, stderr=subprocess.PIPE)
     yield proc
     proc.send_signal(signal.SIGTERM)
     try:
@@ -85,7 +67,7 @@ def server(server_process, browser):
     if not proc.found.wait(120):
         proc.kill()
         pytest.fail(f"the server did not start: {''.join(proc.lines)} {proc.stderr.read()}")
-    return re.search(r"http://127\.0\.0\.1:\d+/", "".join(proc.lines)).group(0)
+    return server_url(proc)
 
 
 @pytest.fixture(scope="module")
@@ -115,13 +97,10 @@ class Page:
 
     def text(self, css: str) -> str:
         """The text of a pane (its markup lies in the pane's shadow root)."""
-        loc = self.page.locator(f".{css} div").first
-        return loc.inner_text() if loc.count() else ""
+        return text(self.page, css)
 
     def set_input(self, css: str, value: str) -> None:
-        box = self.page.locator(f".{css} input")
-        box.fill(value)
-        box.press("Enter")
+        set_input(self.page, css, value)
 
     def wait_ready(self, rpm: float | None = None, timeout: float = READY_S) -> None:
         """Until the page shows a finished result (at ``rpm``: its operating point text)."""

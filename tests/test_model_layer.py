@@ -9,7 +9,7 @@ not just to a tolerance.
 
 from __future__ import annotations
 
-import importlib.util
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -21,20 +21,13 @@ from geardyn.numerics import integrators as NI
 from geardyn.numerics.compiled import kernels
 from geardyn.model.params import NondimensionalParams
 
-_BASELINE = Path(__file__).resolve().parents[1] / "benchmarks" / "baseline" / "pair_kernels_v01.py"
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+from baseline import pair_kernels_v01  # noqa: E402
 
 
 @pytest.fixture(scope="module")
 def old():
-    import sys
-    name = "geardyn_pair_kernels_v01"
-    if name in sys.modules:
-        return sys.modules[name]
-    spec = importlib.util.spec_from_file_location(name, _BASELINE)
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[name] = mod  # numba's cache records the module by name
-    spec.loader.exec_module(mod)
-    return mod
+    return pair_kernels_v01()
 
 
 CASES = {
