@@ -275,3 +275,15 @@ def test_the_package_pickles_by_name():
     assert pickle.loads(pickle.dumps(geardyn)) is geardyn
     f = pickle.loads(cloudpickle.dumps(lambda: geardyn.__version__))
     assert f() == geardyn.__version__
+
+
+def test_version_is_written_once_and_installed_as_such():
+    """`geardyn --version`, the package's ``__version__`` and the installed metadata (which
+    pyproject.toml reads from geardyn/_version.py) are one number."""
+    from importlib.metadata import version
+
+    import geardyn
+    r = subprocess.run([sys.executable, "-m", "geardyn.cli", "--version"], capture_output=True,
+                       text=True)
+    assert r.returncode == 0 and r.stdout.strip() == f"geardyn {geardyn.__version__}"
+    assert version("geardyn") == geardyn.__version__
