@@ -5,6 +5,7 @@ heavy idlers, and natural frequencies by hand."""
 
 from __future__ import annotations
 
+import csv
 import math
 
 import numpy as np
@@ -441,13 +442,45 @@ def test_the_common_period_of_a_two_stage_gearbox():
     assert m.system.period(1.0) == pytest.approx(2 * math.pi * 67)
 
 
-def test_train_sweep_points_equal_single_runs():
+def test_train_sweep_points_equal_single_runs(tmp_path):
+    """Every mesh of a train in a sweep: its own variables (``<name>_<mesh>``, the reference
+    mesh's also under the pair's names, which say whose they are) are each run's per-mesh
+    statistics and Poincare samples; the CSV files and the figures carry every mesh."""
+    from geardyn.analysis.classify import impact_regime
+    from geardyn.sweep.dataset import save
     m = geardyn.load(_idler_cfg())
     ds = geardyn.sweep(m, speed=(2000, 4000, 3), periods=6, transient=20, samples=6)
+    meshes = list(m.system.mesh_names)
+    assert meshes == ["m1", "m2"] and ds["y_rms"].attrs["mesh"] == "m1"
+    assert "of mesh 'm1' (the reference mesh" in ds["impact_regime"].attrs["long_name"]
     for i, sp in enumerate(ds["value"].values):
         r = geardyn.simulate(m, speed=float(sp), periods=6, transient=20, method="rk4",
                              steps_per_period=128, lyapunov=False)
         assert ds["y_rms"].values[0, i] == r.stats["y_rms"]
+        for k, mesh in enumerate(meshes):
+            st = r.mesh_stats[k]
+            for name in ("y_rms", "y_ptp", "y_max", "y_min", "y_mean", "contact_loss_fraction",
+                         "back_contact_fraction"):
+                assert ds[f"{name}_{mesh}"].values[0, i] == st[name], (mesh, name)
+            assert ds[f"impact_regime_{mesh}"].values[0, i] == impact_regime(
+                st["contact_loss_fraction"], st["back_contact_fraction"])
+            iy = m.system.mesh_state_index(k)
+            assert np.array_equal(ds[f"poincare_y_{mesh}"].values[0, i], r.poincare[:, iy])
+            assert np.array_equal(ds[f"poincare_y_dot_{mesh}"].values[0, i],
+                                  r.poincare[:, iy + 1])
+    assert np.array_equal(ds["poincare_y"].values, ds["poincare_y_m1"].values)
+    assert not np.array_equal(ds["y_rms_m1"].values, ds["y_rms_m2"].values)
+    save(ds, tmp_path / "csv", fmt="csv")
+    with open(tmp_path / "csv" / "sweep.csv") as f:
+        head = next(csv.reader(f))
+    assert {"y_rms_m1", "y_rms_m2", "impact_regime_m2", "force_max_N_m2"} <= set(head)
+    with open(tmp_path / "csv" / "poincare.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 3 * 6 and float(rows[7]["y_m2"]) == ds["poincare_y_m2"].values[0, 1, 1]
+    from geardyn.plots.sweep import plot_bifurcation, plot_frequency_response
+    assert len(plot_bifurcation(ds).axes) == 2  # a panel per mesh
+    labels = [ln.get_label() for ln in plot_frequency_response(ds).axes[0].get_lines()]
+    assert labels == ["mesh m1", "mesh m2"]
     ds = geardyn.sweep(m, param=("mesh.m2.km", 3e8, 5e8, 3), at_speed=3000.0, periods=4,
                        transient=10, samples=4)
     assert ds["value"].attrs["units"] == "N/m"

@@ -18,8 +18,19 @@ def axis_label(ds) -> str:
     if name == "omega":
         return "w_bar = w / wn"
     if name == "speed_rpm":
-        return "driving-gear speed n1 [rpm]"
+        body = _train_input(ds)
+        return f"input speed ({body}) [rpm]" if body else "driving-gear speed n1 [rpm]"
     return f"{name} [{units}]" if units and units not in ("-", "1") else name
+
+
+def _train_input(ds) -> str | None:
+    """The input body of a train's sweep (whose speed ``speed_rpm`` is), None for a pair."""
+    import json
+    try:
+        train = json.loads(ds.attrs.get("config_json", "{}")).get("train")
+    except ValueError:
+        return None
+    return train.get("input") if isinstance(train, dict) else None
 
 
 def _title(ds, extra=""):
@@ -29,8 +40,8 @@ def _title(ds, extra=""):
 
 def plot_bifurcation(ds, fig=None, ax=None):
     """Poincare samples of y against the swept value, the directions told apart (one panel per
-    variant of a study; a multi-start sweep: every attractor, :mod:`geardyn.plots.attractors`).
-    Returns the Figure."""
+    variant of a study, one per mesh of a train; a multi-start sweep: every attractor,
+    :mod:`geardyn.plots.attractors`). Returns the Figure."""
     if "attractor" in ds.dims and "variant" not in ds.dims and ax is None:
         from .attractors import plot_bifurcation as plot_attractors
         return plot_attractors(ds, fig=fig)
@@ -45,14 +56,40 @@ def plot_bifurcation(ds, fig=None, ax=None):
             if i < len(axs) - 1:
                 ax_.set_xlabel("")  # the panels share x: one label, under the last
         return fig
+    meshes = train_meshes(ds)
+    if ax is None and meshes:  # a train: a panel per mesh
+        fig = new_figure(fig, figsize=(9, 2.4 * len(meshes) + 1.4))
+        axs = fig.subplots(len(meshes), 1, sharex=True, squeeze=False)[:, 0]
+        fig.suptitle(_title(ds, ", bifurcation diagram (Poincare y of each mesh)"),
+                     fontsize=11)
+        for i, (ax_, mesh) in enumerate(zip(axs, meshes)):
+            _bifurcation_panel(ds, ax_, f"poincare_y_{mesh}", f"Poincare y_{mesh} / b")
+            ax_.set_title(f"mesh '{mesh}'" + (" (the reference mesh)" if i == 0 else ""),
+                          fontsize=10)
+            if i < len(axs) - 1:
+                ax_.set_xlabel("")
+        return fig
     if ax is None:
         fig = new_figure(fig, figsize=(9, 5.5))
         ax = fig.subplots()
         fig.suptitle(_title(ds, ", bifurcation diagram (Poincare y)"), fontsize=11)
+    _bifurcation_panel(ds, ax, "poincare_y", "Poincare y / b")
+    return fig if fig is not None else ax.figure
+
+
+def train_meshes(ds) -> list[str]:
+    """The meshes of a train's sweep that have variables of their own (``<name>_<mesh>``);
+    empty for a pair."""
+    if "mesh" not in ds.dims:
+        return []
+    return [str(m) for m in ds["mesh"].values if f"poincare_y_{m}" in ds]
+
+
+def _bifurcation_panel(ds, ax, var: str, ylabel: str) -> None:
     x = ds["value"].values
     several = ds.sizes["direction"] > 1
     for di, d in enumerate(ds["direction"].values):
-        Y = ds["poincare_y"].values[di]
+        Y = ds[var].values[di]
         st = STYLE.get(str(d), STYLE["independent"])
         X = np.broadcast_to(x[:, None], Y.shape)
         # with two directions the first is drawn larger and behind: where both sweeps agree its
@@ -64,18 +101,17 @@ def plot_bifurcation(ds, fig=None, ax=None):
     for v in (-1, 1):
         ax.axhline(v, color="0.6", lw=0.6, ls=":")
     ax.set_xlabel(axis_label(ds))
-    ax.set_ylabel("Poincare y / b")
+    ax.set_ylabel(ylabel)
     if ds.sizes["direction"] > 1:
         ax.legend(loc="best", fontsize=8)
-    return fig if fig is not None else ax.figure
 
 
 def plot_frequency_response(ds, fig=None, quantity: str | None = None):
-    """rms and peak-to-peak of y against the swept value: up and down (hysteresis), or one curve
-    per variant of a study (the seed paper's Figs. 7 and 8). With ``quantity`` (a variable of
-    the dataset: ``dte_ptp_um``, ``force_max_N``, ``dynamic_factor``, ...) that one instead, a
-    curve per mesh for a train (a multi-start sweep: every attractor,
-    :mod:`geardyn.plots.attractors`). Returns the Figure."""
+    """rms and peak-to-peak of y against the swept value: up and down (hysteresis), one curve
+    per variant of a study (the seed paper's Figs. 7 and 8), or one per mesh of a train. With
+    ``quantity`` (a variable of the dataset: ``dte_ptp_um``, ``force_max_N``,
+    ``dynamic_factor``, ...) that one instead, a curve per mesh for a train (a multi-start
+    sweep: every attractor, :mod:`geardyn.plots.attractors`). Returns the Figure."""
     if quantity is not None and quantity not in ("y_rms", "y_ptp"):
         return _plot_quantity(ds, quantity, fig)
     if "attractor" in ds.dims and "variant" not in ds.dims:
@@ -93,6 +129,16 @@ def plot_frequency_response(ds, fig=None, quantity: str | None = None):
                 lab = f"{vname} = {v:g}" + (f" ({d})" if sub.sizes["direction"] > 1 else "")
                 ax1.plot(x, sub["y_rms"].values[di], ls=ls, color=f"C{i}", lw=1.2, label=lab)
                 ax2.plot(x, sub["y_ptp"].values[di], ls=ls, color=f"C{i}", lw=1.2)
+    elif train_meshes(ds):  # a train: a curve per mesh (and direction)
+        several = ds.sizes["direction"] > 1
+        for mi, mesh in enumerate(train_meshes(ds)):
+            for di, d in enumerate(ds["direction"].values):
+                st = STYLE.get(str(d), STYLE["independent"])
+                lab = f"mesh {mesh}" + (f" ({d})" if several else "")
+                ax1.plot(x, ds[f"y_rms_{mesh}"].values[di], color=f"C{mi}", ls=st["ls"],
+                         marker=st["marker"], ms=3, lw=1.0, label=lab)
+                ax2.plot(x, ds[f"y_ptp_{mesh}"].values[di], color=f"C{mi}", ls=st["ls"],
+                         marker=st["marker"], ms=3, lw=1.0)
     else:
         for di, d in enumerate(ds["direction"].values):
             st = STYLE.get(str(d), STYLE["independent"])

@@ -137,6 +137,9 @@ def assemble(axis: dict, directions: list[str], settings: dict, results: dict, m
     systems = [m.system for m in axis["models"]]
     q = quantity_arrays(systems, stats, STAT_NAMES, settings["periods"])
     mesh_names = list(systems[0].mesh_names)
+    if nm > 1:
+        data.update(_per_mesh_variables(mesh_names, P, stats, col, failed, dims2, dims3))
+        data["period"][2]["units"] = "periods T (the common period of the excitations)"
     for qname, (units, long_name) in names.items():
         if nm == 1:
             data[qname] = (dims2, q[qname][..., 0], {"units": units, "long_name": long_name})
@@ -146,9 +149,14 @@ def assemble(axis: dict, directions: list[str], settings: dict, results: dict, m
     iso = _iso_dynamic_factor(axis)
     if iso is not None:
         data["dynamic_factor_iso6336"] = iso
-    data["impact_regime"] = (dims2, regime, {
-        "long_name": "no-impact (teeth never separate) | single-sided (separate, no back-flank "
-                     "contact) | double-sided (back-flank impacts)"})
+    data["impact_regime"] = (dims2, regime, {"long_name": REGIME_DOC})
+    if nm > 1:  # the variables of one mesh: the reference mesh's, and they say so
+        for name in ("poincare_y", "poincare_y_dot", *(v for v, _, _ in STAT_VARS),
+                     "impact_regime"):
+            attrs = data[name][2]
+            attrs["mesh"] = mesh_names[0]
+            attrs["long_name"] += (f", of mesh '{mesh_names[0]}' (the reference mesh; every "
+                                   f"mesh: {name}_<mesh>)")
     data["zero_one_K"] = (dims2, K01, {"units": "1", "long_name": "0-1 test for chaos statistic "
                                        "K of the Poincare samples of y (~0 regular, ~1 chaotic)",
                                        "note": zero_one_note(S) or f"from {S} Poincare samples"})
@@ -170,14 +178,43 @@ def assemble(axis: dict, directions: list[str], settings: dict, results: dict, m
         "omega": ("value", omegas, {"units": "1", "long_name": "nondimensional mesh frequency "
                                                               "w_bar = w/wn"}),
         "speed_rpm": ("value", np.asarray(axis["speeds"], dtype=float),
-                      {"units": "rpm", "long_name": "driving-gear speed (NaN: nondimensional "
-                                                    "case)"}),
+                      {"units": "rpm", "long_name": (
+                          "speed of the train's input body" if axis["models"][0].is_train
+                          else "driving-gear speed") + " (NaN: nondimensional case)"}),
         **({"mesh": ("mesh", np.array(mesh_names, dtype=object),
                      {"long_name": "mesh of the train"})} if nm > 1 else {}),
         "sample": ("sample", np.arange(S), {"long_name": f"Poincare sample: the last {S} of "
                                             f"{settings['periods']} kept periods, in time order"}),
     }
     return xr.Dataset(data, coords=coords, attrs=meta["attrs"])
+
+
+REGIME_DOC = ("no-impact (teeth never separate) | single-sided (separate, no back-flank "
+              "contact) | double-sided (back-flank impacts)")
+
+
+def _per_mesh_variables(mesh_names, P, stats, col, failed, dims2, dims3) -> dict:
+    """A train's variables of each mesh, named as the issue's train outputs name them
+    (``<name>_<mesh>``): its Poincare samples, the statistics of its y and its impact regime
+    (``failed`` where the point failed)."""
+    out = {}
+    for m, mesh in enumerate(mesh_names):
+        of = f" of mesh '{mesh}'"
+        out[f"poincare_y_{mesh}"] = (dims3, P[..., 2 * m], {
+            "units": "b", "mesh": mesh, "long_name": "y at the Poincare section t = k T" + of})
+        out[f"poincare_y_dot_{mesh}"] = (dims3, P[..., 2 * m + 1], {
+            "units": "b wn (d/dt_bar)", "mesh": mesh,
+            "long_name": "dy/dt_bar at the Poincare section" + of})
+        for name, long_name, units in STAT_VARS:
+            out[f"{name}_{mesh}"] = (dims2, stats[:, :, m, col[name]], {
+                "units": units, "mesh": mesh, "long_name": long_name + of})
+        regime = np.vectorize(impact_regime, otypes=[object])(
+            stats[:, :, m, col["contact_loss_fraction"]],
+            stats[:, :, m, col["back_contact_fraction"]])
+        regime[failed] = "failed"
+        out[f"impact_regime_{mesh}"] = (dims2, regime, {"mesh": mesh,
+                                                        "long_name": REGIME_DOC + of})
+    return out
 
 
 def _iso_dynamic_factor(axis: dict):
@@ -238,8 +275,12 @@ def _flat(ds, var, template) -> list[str]:
 
 def csv_columns(ds) -> list[str]:
     """The per-point columns of ``sweep.csv`` after the swept value and the direction: the
-    scalar results, then the engineering quantities (``<name>_<mesh>`` for a train's meshes)."""
+    scalar results (a train: of its reference mesh, then ``<name>_<mesh>`` of every mesh), then
+    the engineering quantities (``<name>_<mesh>`` for a train's meshes)."""
     cols = [c for c in SCALAR_COLUMNS if c in ds]
+    for mesh in (ds["mesh"].values if "mesh" in ds.dims else ()):  # a train: every mesh's
+        cols += [f"{name}_{mesh}" for name, _, _ in (*STAT_VARS, ("impact_regime", "", ""))
+                 if f"{name}_{mesh}" in ds]
     for name in dict.fromkeys((*PHYSICAL_QUANTITIES, *NONDIMENSIONAL_QUANTITIES,
                                "dynamic_factor_iso6336")):
         if name in ds and name not in cols:
@@ -252,7 +293,8 @@ def csv_columns(ds) -> list[str]:
 
 def write_csv(ds, folder: str | Path, prefix: str = "sweep") -> list[Path]:
     """``<prefix>.csv`` (a row per point and direction, and variant for a study) and
-    ``poincare.csv`` (long format: [variant,] swept value, direction, sample, y, y_dot)."""
+    ``poincare.csv`` (long format: [variant,] swept value, direction, sample, y, y_dot, and for
+    a train y_<mesh>, y_dot_<mesh> of every mesh)."""
     folder = Path(folder)
     name = ds["value"].attrs.get("name", "value")
     has_variant = "variant" in ds.dims
@@ -278,6 +320,12 @@ def write_csv(ds, folder: str | Path, prefix: str = "sweep") -> list[Path]:
     pcols = [_flat(ds, ds[c], t2) for c in
              ((["variant"] if has_variant else []) + ["value", "direction", "sample"])]
     pcols += [_flat(ds, ds["poincare_y"], t2), _flat(ds, ds["poincare_y_dot"], t2)]
+    # a train: y and y' of every mesh besides those of the reference mesh (y, y_dot)
+    pmesh = [(m, f"poincare_y_{m}", f"poincare_y_dot_{m}")
+             for m in (ds["mesh"].values if "mesh" in ds.dims else ())
+             if f"poincare_y_{m}" in ds]
+    for _, vy, vyd in pmesh:
+        pcols += [_flat(ds, ds[vy], t2), _flat(ds, ds[vyd], t2)]
     p1, p2 = folder / f"{prefix}.csv", folder / "poincare.csv"
     with open(p1, "w", newline="") as f1:
         w1 = csv.writer(f1)
@@ -286,7 +334,8 @@ def write_csv(ds, folder: str | Path, prefix: str = "sweep") -> list[Path]:
     with open(p2, "w", newline="") as f2:
         w2 = csv.writer(f2)
         w2.writerow(([vname] if has_variant else []) + [name, "direction", "sample", "y",
-                                                        "y_dot"])
+                                                        "y_dot"]
+                    + [c for m, _, _ in pmesh for c in (f"y_{m}", f"y_dot_{m}")])
         w2.writerows(zip(*pcols))
     return [p1, p2]
 
@@ -295,7 +344,9 @@ def quantities_of(model, lyapunov: bool = False) -> list[str]:
     """The per-point variables a sweep of ``model`` has that ``frequency_response.png`` can
     show against the swept value (``quantity`` of :func:`save`)."""
     names = [n for n, _, _ in STAT_VARS] + ["zero_one_K"] + (["lyapunov"] if lyapunov else [])
-    return names + list(quantity_names(model.system))
+    meshes = model.system.mesh_names
+    per_mesh = [f"{n}_{m}" for m in meshes for n, _, _ in STAT_VARS] if len(meshes) > 1 else []
+    return names + per_mesh + list(quantity_names(model.system))
 
 
 def check_quantity(model, quantity: str | None, lyapunov: bool = False) -> None:
