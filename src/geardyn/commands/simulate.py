@@ -65,12 +65,10 @@ def run(args) -> int:
         print(f"{model.name}: {where}: {resp.classification} (periods of T = {T['seconds']:.4g} s "
               f"= {T['input_revolutions']:.4g} input revolutions; {resp.method}, "
               f"{resp.wall_time_s:.2f} s)")
-        for row in s["meshes"]:
-            force = (f", force {row['force_min_N']:.4g}..{row['force_max_N']:.4g} N"
-                     if "force_max_N" in row else "")
+        for row in s["meshes"]:  # the force range is on the engineering line
             print(f"  mesh {row['name']}: y rms {row['y_rms']:.4g} b, peak-to-peak "
                   f"{row['y_ptp']:.4g} b, contact loss {100 * row['contact_loss_fraction']:.1f}%, "
-                  f"{row['impact_regime']}{force}")
+                  f"{row['impact_regime']}")
             print(f"    {_engineering_line(row)}")
     else:
         print(f"{model.name}: {where}: {resp.classification}; y rms {s['y_rms']:.4g} b, "
