@@ -194,9 +194,9 @@ REGIME_DOC = ("no-impact (teeth never separate) | single-sided (separate, no bac
 
 
 def _per_mesh_variables(mesh_names, P, stats, col, failed, dims2, dims3) -> dict:
-    """A train's variables of each mesh, named as the issue's train outputs name them
-    (``<name>_<mesh>``): its Poincare samples, the statistics of its y and its impact regime
-    (``failed`` where the point failed)."""
+    """A train's variables of each mesh, named as a train's other outputs name them
+    (``<name>_<mesh>``, as ``y_<mesh>`` in simulate's poincare.csv): its Poincare samples, the
+    statistics of its y and its impact regime (``failed`` where the point failed)."""
     out = {}
     for m, mesh in enumerate(mesh_names):
         of = f" of mesh '{mesh}'"
@@ -320,7 +320,7 @@ def write_csv(ds, folder: str | Path, prefix: str = "sweep") -> list[Path]:
     pcols = [_flat(ds, ds[c], t2) for c in
              ((["variant"] if has_variant else []) + ["value", "direction", "sample"])]
     pcols += [_flat(ds, ds["poincare_y"], t2), _flat(ds, ds["poincare_y_dot"], t2)]
-    # a train: y and y' of every mesh besides those of the reference mesh (y, y_dot)
+    # a train: y and y' of every mesh (y, y_dot are the reference mesh's)
     pmesh = [(m, f"poincare_y_{m}", f"poincare_y_dot_{m}")
              for m in (ds["mesh"].values if "mesh" in ds.dims else ())
              if f"poincare_y_{m}" in ds]
