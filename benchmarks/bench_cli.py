@@ -12,8 +12,8 @@ Prints, for the same sweep:
    chunk's RK4 lanes, on the local threads), assemble (the labelled Dataset: classification, 0-1 test,
    engineering quantities), write (sweep.nc) and plot (bifurcation.png and
    frequency_response.png, with matplotlib's import);
-3. the overhead of the command over its engine: warm wall time - compute (the target of the
-   issue that asked for this benchmark: about 0.6 s);
+3. the overhead of the command over its engine: warm wall time - compute (the target set for
+   the command: about 0.6 s);
 4. the floor of the stack: what a fresh process pays that imports numpy and numba, makes
    numba's first call of a cached function, writes a first xarray Dataset with h5netcdf and
    saves a first matplotlib figure (no geardyn), and the overhead beyond that floor.

@@ -1,4 +1,4 @@
-"""Continuation benchmark (issue 6): figures printed with the machine, nothing asserted.
+"""Continuation benchmark: figures printed with the machine, nothing asserted.
 
     python benchmarks/bench_continuation.py            # all
     python benchmarks/bench_continuation.py --quick    # the target case only

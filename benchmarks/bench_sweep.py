@@ -133,7 +133,7 @@ def kernel_comparison(n, periods, transient, repeats=5):
 
 
 def two_stage_train():
-    """The issue's two-stage train: 4 bodies (pinion1, gear1 = pinion2 on a flexible shaft,
+    """The two-stage train of the throughput target: 4 bodies (pinion1, gear1 = pinion2 on a flexible shaft,
     gear2), 2 meshes, 1 shaft: examples/two_stage.toml without its motor rotor and input shaft
     (6 states in relative coordinates)."""
     import tomllib

@@ -272,7 +272,7 @@ def test_neimark_sacker_points_of_the_coupled_model_bound_a_quasi_periodic_windo
 
 
 def test_a_period_n_start_on_a_lower_period_orbit_is_refused(capsys, tmp_path):
-    """The issue's case: period 7 at w_bar 1.7 of the nondimensional example converges on the
+    """The reported case: period 7 at w_bar 1.7 of the nondimensional example converges on the
     period-1 orbit (a fixed point of every P^n); the branch was reported as period-7."""
     from pathlib import Path
     ex = Path(__file__).resolve().parents[1] / "examples" / "nondimensional.toml"

@@ -1,4 +1,4 @@
-"""A [geometry] case through simulate and sweep, end to end (issue 5)."""
+"""A [geometry] case through simulate and sweep, end to end."""
 
 from pathlib import Path
 

@@ -98,7 +98,7 @@ def _physical_error(**changes) -> str:
 
 
 @pytest.mark.parametrize("key,value,text", [
-    # the three: b ran (Fm = 0 by underflow, k_m b = inf), km and m1 were refused
+    # the three reported: b ran (Fm = 0 by underflow, k_m b = inf), km and m1 were refused
     # with "'k11' must be > 0, got 0.0", a key the user never wrote
     ("b", 1e308, "'b' = 1e+308 m makes the nondimensional mean load Fm = F_m/(k_m b) "
                  "underflow to 0"),

@@ -26,7 +26,7 @@ EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
 @pytest.fixture(scope="module")
 def physical_p1():
-    """examples/physical.toml at 12000 rpm: period-1 (the issue's case)."""
+    """examples/physical.toml at 12000 rpm: period-1 (the reported case)."""
     model = geardyn.load(EXAMPLES / "physical.toml")
     resp = geardyn.simulate(model, speed=12000, lyapunov=False)
     assert resp.classification == "period-1"
@@ -79,7 +79,7 @@ def test_fig7_w_bar_axis_is_the_exact_conversion_of_the_rpm_axis():
 
     ticks = _check_secondary(sec, w_bar)
     assert min(ticks) < ph.omega_bar(6000.0) and max(ticks) > ph.omega_bar(9000.0)
-    # the issue's numbers: w_bar = 1 sits over 9126 rpm, w_bar = 4 over 36504 rpm
+    # the reported numbers: w_bar = 1 sits over 9126 rpm, w_bar = 4 over 36504 rpm
     parent = sec._parent
     for w in (1.0, 4.0):
         disp = sec.transData.transform([(w, 0.0)])[0]
@@ -106,7 +106,7 @@ def test_period1_poincare_panel_is_one_point_in_a_window_of_the_response(physica
     r = physical_p1
     P1 = r.poincare
     spread = max(np.ptp(P1[:, 8]), np.ptp(P1[:, 9]))
-    assert 1e-9 < spread < 1e-4 * np.ptp(r.y)   # the issue's case: above the old 1e-9 limit
+    assert 1e-9 < spread < 1e-4 * np.ptp(r.y)   # the reported case: above the old 1e-9 limit
     fig = plot_response(r)
     fig.draw_without_rendering()
     ax = next(a for a in fig.axes if a.get_title().startswith("(d)"))

@@ -55,7 +55,7 @@ def test_is_settled_on_constructed_sequences():
 
 @pytest.mark.parametrize("transient", [200, 20000])
 def test_high_omega_short_transient_warns_and_is_not_period_one(transient):
-    """The issue's case: w_bar 1e4, rk4; transients of 200 and 20000 mesh periods are 0.13 and
+    """The reported case: w_bar 1e4, rk4; transients of 200 and 20000 mesh periods are 0.13 and
     13 t_bar against tau = 66 t_bar. Both were called period-1 (y_rms 25.6 and 41.7 b)."""
     with warnings.catch_warnings(record=True) as rec:
         warnings.simplefilter("always")
