@@ -150,6 +150,9 @@ def main():
     a = ap.parse_args()
     n, periods = (100, 200) if a.quick else (400, 800)
     print_machine()
+    if os.environ.get("PYTHONDONTWRITEBYTECODE"):  # every module compiled from source again
+        print("PYTHONDONTWRITEBYTECODE is set: no bytecode cache, every run compiles geardyn's "
+              "modules and its generated kernel module from source (about 0.1 s more here)")
     print(f"geardyn sweep {Path(CFG).name} --omega 0.5 2.5 {n} --periods {periods} --transient "
           f"200 (128 RK4 steps per period: {n * (periods + 200) * 128 / 1e6:.1f} M steps)")
     with tempfile.TemporaryDirectory() as tmp:
