@@ -472,3 +472,34 @@ def test_memory_estimate_covers_the_measured_peak(tmp_path):
           "method": "rk4"}
     est = maps._grid_memory(N, M, st, None, None) - 50 * 2 ** 20  # less the figure's share
     assert peak <= est <= 4 * peak, (peak, est)
+
+
+def test_train_map_colours_the_worst_mesh_and_prints_every_mesh(tmp_path, capsys):
+    """A train's map: every mesh's impact regime is a variable of its own; map.png colours the
+    worst of them at each point (a mesh striking its back flank shows, whichever mesh it is)
+    and the command prints each mesh's counts."""
+    from matplotlib.collections import QuadMesh
+
+    from geardyn.plots.regime_map import REGIMES, plot_regime_map, regime_codes
+    assert main(["map", "examples/idler_train.toml", "--speed", "3000", "5000", "3", "--param",
+                 "mesh.m2.ea", "2e-6", "8e-6", "2", "--periods", "6", "--transient", "20",
+                 "--out", str(tmp_path / "m")]) == 0
+    out = capsys.readouterr().out
+    assert "impact regimes of mesh m1 (6 points)" in out and "of mesh m2 (6 points)" in out
+    ds = xr.open_dataset(tmp_path / "m" / "map.nc")
+    assert ds["impact_regime_m1"].dims == ("value", "param")
+    assert (ds["impact_regime_m1"].values == ds["impact_regime"].values).all()
+    names = [r for r, _ in REGIMES]
+    m1 = np.full((3, 2), "no-impact", dtype=object)
+    m2 = m1.copy()
+    m1[0, 1], m2[0, 1] = "single-sided", "double-sided"   # m2 the worse
+    m1[2, 0] = "double-sided"                              # m1 the worse
+    syn = ds.assign(impact_regime_m1=(("value", "param"), m1),
+                    impact_regime_m2=(("value", "param"), m2))
+    want = np.zeros((3, 2))
+    want[0, 1] = want[2, 0] = names.index("double-sided")
+    assert np.array_equal(regime_codes(syn), want)
+    fig = plot_regime_map(syn)
+    quad = next(c for c in fig.axes[0].collections if isinstance(c, QuadMesh))
+    assert np.array_equal(np.asarray(quad.get_array()).reshape(2, 3), want.T)
+    assert "the worst of its meshes" in fig._suptitle.get_text()

@@ -39,11 +39,26 @@ def axis_label(coord) -> str:
 
 
 def regime_codes(ds) -> np.ndarray:
-    """(value, param) index into :data:`REGIMES` of every point."""
+    """(value, param) index into :data:`REGIMES` of every point; for a train the worst regime
+    over its meshes (the codes are in the order of severity)."""
     names = [r for r, _ in REGIMES]
-    reg = np.asarray(ds["impact_regime"].values, dtype=object)
-    return np.vectorize(lambda r: names.index(str(r)) if str(r) in names else len(names) - 1,
-                        otypes=[float])(reg)
+
+    def codes(var):
+        reg = np.asarray(var.values, dtype=object)
+        return np.vectorize(lambda r: names.index(str(r)) if str(r) in names else len(names) - 1,
+                            otypes=[float])(reg)
+    meshes = mesh_regimes(ds)
+    if meshes:
+        return np.max([codes(ds[v]) for v in meshes], axis=0)
+    return codes(ds["impact_regime"])
+
+
+def mesh_regimes(ds) -> list[str]:
+    """The impact-regime variables of a train's meshes (``impact_regime_<mesh>``); empty for a
+    pair."""
+    if "mesh" not in ds.dims:
+        return []
+    return [f"impact_regime_{m}" for m in ds["mesh"].values if f"impact_regime_{m}" in ds]
 
 
 def not_periodic(ds) -> np.ndarray:
@@ -55,7 +70,8 @@ def not_periodic(ds) -> np.ndarray:
 
 def plot_regime_map(ds, quantity: str | None = None, fig=None, ax=None):
     """The impact regime over the grid (no-impact / single-sided / double-sided, grey where a
-    point failed), hatched where the response is not periodic, and labelled contour lines of
+    point failed; for a train the worst of its meshes), hatched where the response is not
+    periodic, and labelled contour lines of
     ``quantity`` (default: ``dynamic_factor`` for a physical case, ``y_rms`` otherwise; for a
     train its largest value over the meshes). Returns the Figure."""
     from matplotlib.colors import BoundaryNorm, ListedColormap
@@ -106,7 +122,8 @@ def plot_regime_map(ds, quantity: str | None = None, fig=None, ax=None):
     fig.legend(handles=handles, loc="outside lower center", ncol=3, fontsize=8, frameon=False)
     a = ds.attrs
     first = {"omega": "w_bar", "speed_rpm": "speed"}.get(ds["value"].attrs.get("name"), "value")
-    title = (f"{a.get('case', '')}: impact regime over {first} x "
+    worst = " (the worst of its meshes)" if mesh_regimes(ds) else ""
+    title = (f"{a.get('case', '')}: impact regime{worst} over {first} x "
              f"{ds['param'].attrs.get('name', 'param')} ({a.get('direction', '')}, "
              f"{a.get('method', '')}, {a.get('periods', '')} periods); contours: {qlabel}")
     fig.suptitle(fit_title(title, fig, 10), fontsize=10)
