@@ -67,11 +67,10 @@ def axis_kwargs(args) -> dict:
 
 def print_summary(ds, paths) -> None:
     n = ds.sizes["value"] * ds.sizes["param"]
+    from ..sweep.dataset import train_meshes
     # a train: every mesh's impact regimes (the pair-named variable is its reference mesh's)
-    meshes = ([str(m) for m in ds["mesh"].values if f"impact_regime_{m}" in ds]
-              if "mesh" in ds.dims else [])
-    rows = ([(f"impact regimes of mesh {m}", f"impact_regime_{m}") for m in meshes]
-            or [("impact regimes", "impact_regime")])
+    rows = ([(f"impact regimes of mesh {m}", f"impact_regime_{m}")
+             for m in train_meshes(ds, "impact_regime")] or [("impact regimes", "impact_regime")])
     for what, var in (*rows, ("classifications", "classification")):
         counts = Counter(str(c) for c in ds[var].values.ravel())
         print(f"{what} ({n} points): " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))

@@ -56,9 +56,8 @@ def regime_codes(ds) -> np.ndarray:
 def mesh_regimes(ds) -> list[str]:
     """The impact-regime variables of a train's meshes (``impact_regime_<mesh>``); empty for a
     pair."""
-    if "mesh" not in ds.dims:
-        return []
-    return [f"impact_regime_{m}" for m in ds["mesh"].values if f"impact_regime_{m}" in ds]
+    from ..sweep.dataset import train_meshes
+    return [f"impact_regime_{m}" for m in train_meshes(ds, "impact_regime")]
 
 
 def not_periodic(ds) -> np.ndarray:

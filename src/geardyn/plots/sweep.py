@@ -56,7 +56,7 @@ def plot_bifurcation(ds, fig=None, ax=None):
             if i < len(axs) - 1:
                 ax_.set_xlabel("")  # the panels share x: one label, under the last
         return fig
-    meshes = train_meshes(ds)
+    meshes = _meshes(ds)
     if ax is None and meshes:  # a train: a panel per mesh
         fig = new_figure(fig, figsize=(9, 2.4 * len(meshes) + 1.4))
         axs = fig.subplots(len(meshes), 1, sharex=True, squeeze=False)[:, 0]
@@ -77,12 +77,9 @@ def plot_bifurcation(ds, fig=None, ax=None):
     return fig if fig is not None else ax.figure
 
 
-def train_meshes(ds) -> list[str]:
-    """The meshes of a train's sweep that have variables of their own (``<name>_<mesh>``);
-    empty for a pair."""
-    if "mesh" not in ds.dims:
-        return []
-    return [str(m) for m in ds["mesh"].values if f"poincare_y_{m}" in ds]
+def _meshes(ds) -> list[str]:
+    from ..sweep.dataset import train_meshes
+    return train_meshes(ds)
 
 
 def _bifurcation_panel(ds, ax, var: str, ylabel: str) -> None:
@@ -129,9 +126,9 @@ def plot_frequency_response(ds, fig=None, quantity: str | None = None):
                 lab = f"{vname} = {v:g}" + (f" ({d})" if sub.sizes["direction"] > 1 else "")
                 ax1.plot(x, sub["y_rms"].values[di], ls=ls, color=f"C{i}", lw=1.2, label=lab)
                 ax2.plot(x, sub["y_ptp"].values[di], ls=ls, color=f"C{i}", lw=1.2)
-    elif train_meshes(ds):  # a train: a curve per mesh (and direction)
+    elif _meshes(ds):  # a train: a curve per mesh (and direction)
         several = ds.sizes["direction"] > 1
-        for mi, mesh in enumerate(train_meshes(ds)):
+        for mi, mesh in enumerate(_meshes(ds)):
             for di, d in enumerate(ds["direction"].values):
                 st = STYLE.get(str(d), STYLE["independent"])
                 lab = f"mesh {mesh}" + (f" ({d})" if several else "")

@@ -189,6 +189,14 @@ def assemble(axis: dict, directions: list[str], settings: dict, results: dict, m
     return xr.Dataset(data, coords=coords, attrs=meta["attrs"])
 
 
+def train_meshes(ds, var: str = "poincare_y") -> list[str]:
+    """The meshes of a train's sweep, study or map that have variables of their own
+    (``<var>_<mesh>``); empty for a pair."""
+    if "mesh" not in ds.dims:
+        return []
+    return [str(m) for m in ds["mesh"].values if f"{var}_{m}" in ds]
+
+
 REGIME_DOC = ("no-impact (teeth never separate) | single-sided (separate, no back-flank "
               "contact) | double-sided (back-flank impacts)")
 
@@ -321,9 +329,7 @@ def write_csv(ds, folder: str | Path, prefix: str = "sweep") -> list[Path]:
              ((["variant"] if has_variant else []) + ["value", "direction", "sample"])]
     pcols += [_flat(ds, ds["poincare_y"], t2), _flat(ds, ds["poincare_y_dot"], t2)]
     # a train: y and y' of every mesh (y, y_dot are the reference mesh's)
-    pmesh = [(m, f"poincare_y_{m}", f"poincare_y_dot_{m}")
-             for m in (ds["mesh"].values if "mesh" in ds.dims else ())
-             if f"poincare_y_{m}" in ds]
+    pmesh = [(m, f"poincare_y_{m}", f"poincare_y_dot_{m}") for m in train_meshes(ds)]
     for _, vy, vyd in pmesh:
         pcols += [_flat(ds, ds[vy], t2), _flat(ds, ds[vyd], t2)]
     p1, p2 = folder / f"{prefix}.csv", folder / "poincare.csv"
