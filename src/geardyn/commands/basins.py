@@ -5,7 +5,8 @@ from __future__ import annotations
 import sys
 
 from ..errors import ConfigError
-from .common import finite_float, method_options, nonnegative_int, positive_float, positive_int
+from .common import (add_operating_point_args, add_parallel_args, finite_float,
+                     method_options, nonnegative_int, positive_float, positive_int)
 
 
 def register(sub) -> None:
@@ -18,10 +19,7 @@ def register(sub) -> None:
         "static equilibrium) and identify the attractor each reaches. Writes basins.png, "
         "basins.nc (or basins.csv) and attractors.json into --out.")
     p.add_argument("config", help="config file (.toml) or preset name")
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--omega", type=positive_float, help="nondimensional mesh frequency w_bar")
-    g.add_argument("--speed", type=positive_float, help="driving-gear speed [rpm] (physical "
-                   "configs; a train's input body)")
+    add_operating_point_args(p)
     p.add_argument("--plane", default=None, metavar="A,B",
                    help="the two varied states (default: the first mesh's deflection and "
                         "velocity, y,y_dot for a pair; a train's are named after its meshes, "
@@ -44,11 +42,7 @@ def register(sub) -> None:
                    help=f"RK4 steps per mesh period (default {d['steps_per_period']})")
     p.add_argument("--rtol", type=positive_float, default=None, help="adaptive rtol")
     p.add_argument("--atol", type=positive_float, default=None, help="adaptive atol [b]")
-    p.add_argument("--workers", type=positive_int, default=None,
-                   help="local threads (rk4) or processes (adaptive); default: all cores")
-    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
-                   help="run the chunks on a dask.distributed scheduler, e.g. "
-                        "tcp://10.0.0.5:8786")
+    add_parallel_args(p)
     p.add_argument("--out", default="out/basins", help="output folder (default out/basins)")
     p.add_argument("--format", choices=("netcdf", "csv"), default="netcdf",
                    help="data format (default netcdf)")

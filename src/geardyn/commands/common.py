@@ -147,6 +147,23 @@ def method_options(args, steps_default=None) -> dict:
     return {"rtol": args.rtol, "atol": args.atol}
 
 
+def add_operating_point_args(p: argparse.ArgumentParser, required: bool = False) -> None:
+    """--omega W | --speed RPM: one operating point (read back by :func:`operating_point`)."""
+    g = p.add_mutually_exclusive_group(required=required)
+    g.add_argument("--omega", type=positive_float, help="nondimensional mesh frequency w_bar")
+    g.add_argument("--speed", type=positive_float, help="driving-gear speed [rpm] (physical "
+                   "configs; a train's input body)")
+
+
+def add_parallel_args(p: argparse.ArgumentParser) -> None:
+    """--workers and --scheduler: where the chunks of a sweep, map or basin grid run."""
+    p.add_argument("--workers", type=positive_int, default=None,
+                   help="local threads (rk4) or processes (adaptive); default: all cores")
+    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   help="run the chunks on a dask.distributed scheduler, e.g. "
+                        "tcp://10.0.0.5:8786 (see docs/sweeps.md)")
+
+
 def operating_point(args) -> dict:
     if args.omega is not None and args.speed is not None:
         raise ConfigError("give either --omega or --speed, not both")

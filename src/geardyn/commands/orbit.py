@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .common import nonnegative_int, operating_point, positive_float, positive_int, state_vector
+from .common import (add_operating_point_args, nonnegative_int, operating_point,
+                     positive_float, positive_int, state_vector)
 
 
 def guess_arg(text: str):
@@ -54,10 +55,7 @@ def register(sub) -> None:
                        "write orbit.json (state, multipliers, stability, y_max/y_min/y_rms) and "
                        "orbit.png.")
     p.add_argument("config", help="config file (.toml) or preset name")
-    g = p.add_mutually_exclusive_group(required=True)
-    g.add_argument("--omega", type=positive_float, help="nondimensional mesh frequency w_bar")
-    g.add_argument("--speed", type=positive_float, help="driving-gear speed [rpm] (physical "
-                   "configs)")
+    add_operating_point_args(p, required=True)
     add_shooting_args(p)
     p.add_argument("--out", default="out/orbit", help="output folder (default out/orbit)")
     p.add_argument("--no-plot", action="store_true", help="skip orbit.png")

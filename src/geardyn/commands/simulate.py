@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .common import add_integrator_args, operating_point, positive_float, positive_int, state_vector
+from .common import (add_integrator_args, add_operating_point_args, operating_point,
+                     positive_int, state_vector)
 
 
 def register(sub) -> None:
@@ -14,10 +15,7 @@ def register(sub) -> None:
                        description="Simulate one operating point and write response.png, "
                        "response.nc (or CSV) and summary.json.")
     p.add_argument("config", help="config file (.toml) or preset name (e.g. 'paper')")
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--omega", type=positive_float, help="nondimensional mesh frequency w_bar")
-    g.add_argument("--speed", type=positive_float, help="driving-gear speed [rpm] (physical "
-                   "configs; a train's input body)")
+    add_operating_point_args(p)
     add_integrator_args(p)
     p.add_argument("--initial", type=state_vector, default=None,
                    help="initial state: comma-separated values, one per state (a pair's 10: "

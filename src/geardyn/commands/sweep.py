@@ -8,8 +8,8 @@ from pathlib import Path
 
 from ..errors import ConfigError
 from .. import settings
-from .common import (Interrupted, finite_float, method_options, nonnegative_int,
-                     param_operating_point, positive_int)
+from .common import (Interrupted, add_parallel_args, finite_float, method_options,
+                     nonnegative_int, param_operating_point, positive_int)
 
 #: the default of --steps-per-period (a sweep's)
 STEPS_DEFAULT = settings.SWEEP["steps_per_period"]
@@ -35,11 +35,7 @@ def add_sweep_options(p, periods_default=800) -> None:
                    help="RK4 steps per mesh period (default 128)")
     p.add_argument("--rtol", type=float, default=None, help="adaptive rtol (default 1e-8)")
     p.add_argument("--atol", type=float, default=None, help="adaptive atol [b] (default 1e-10)")
-    p.add_argument("--workers", type=positive_int, default=None,
-                   help="local threads (rk4) or processes (adaptive); default: all cores")
-    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
-                   help="run the chunks on a dask.distributed scheduler, e.g. "
-                        "tcp://10.0.0.5:8786 (see docs/sweeps.md)")
+    add_parallel_args(p)
     p.add_argument("--lyapunov", action="store_true",
                    help="also compute the largest Lyapunov exponent of every point")
     p.add_argument("--resume", action="store_true",
