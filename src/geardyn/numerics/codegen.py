@@ -821,7 +821,7 @@ class Generator:
         and end (q_kc*, q_fc*) and s mu (q_mu*), with p the lane's parameters: the end state
         into q_e*. rk4_split_step's algorithm and arithmetic, in straight-line code on
         scalars (the generic one is the reference of the tests)."""
-        s, L = self.s, self.L
+        s = self.s
         nm, ne = len(s.meshes), len(self.edges)
         n = self.ns * (nv + 1)
         Z = [f"q_z{i}" for i in range(n)]
@@ -857,14 +857,7 @@ class Generator:
         o("if q_best < 0:", J)
         o("break", J + 1)
         o("q_hs = q_bth * q_hr", J)
-        o("q_tm = q_ta + 0.5 * q_hs", J)
-        self._forcing_lines(o, J, "q_tm", "q_km{}", "q_fm{}")
-        o("q_tb = q_ta + q_hs", J)
-        self._forcing_lines(o, J, "q_tb", "q_kb{}", "q_fb{}")
-        for mi in range(nm):
-            o(f"q_sl{mi}, q_of{mi} = mode_slope_offset(q_md{mi}, p[{L.mesh[mi]['g']}])", J)
-        self._mode_rk4(o, J, nv, Z, "q_hs", ("q_ka{}", "q_fa{}"), ("q_km{}", "q_fm{}"),
-                       ("q_kb{}", "q_fb{}"))
+        self._mode_substep(o, J, nv, Z, "q_hs", ("q_kb{}", "q_fb{}"), end_time="q_ta + q_hs")
         o("q_ta = q_ta + q_hs", J)
         o("q_hr = q_h - (q_ta - q_t0)", J)
         for mi in range(nm):
@@ -877,12 +870,21 @@ class Generator:
             o(f"q_fa{e} = q_fb{e}", J)
         for i in range(n):
             o(f"q_e{i} = q_z{i}", J)
-        o("q_tm = q_ta + 0.5 * q_hr", J)
-        self._forcing_lines(o, J, "q_tm", "q_km{}", "q_fm{}")
-        for mi in range(nm):
-            o(f"q_sl{mi}, q_of{mi} = mode_slope_offset(q_md{mi}, p[{L.mesh[mi]['g']}])", J)
-        self._mode_rk4(o, J, nv, E, "q_hr", ("q_ka{}", "q_fa{}"), ("q_km{}", "q_fm{}"),
-                       ("q_kc{}", "q_fc{}"))
+        self._mode_substep(o, J, nv, E, "q_hr", ("q_kc{}", "q_fc{}"))
+
+    def _mode_substep(self, o, I, nv, S, h, end, end_time=None):
+        """An RK4 step of size ``h`` from q_ta in the meshes' current contact modes q_md*: the
+        forcing at its midpoint (and, given ``end_time``, at its end into ``end``), each mesh's
+        mode slope and offset, then :meth:`_mode_rk4` from the forcing at q_ta (q_ka*, q_fa*)
+        to ``end``."""
+        o(f"q_tm = q_ta + 0.5 * {h}", I)
+        self._forcing_lines(o, I, "q_tm", "q_km{}", "q_fm{}")
+        if end_time is not None:
+            o(f"q_tb = {end_time}", I)
+            self._forcing_lines(o, I, "q_tb", *end)
+        for mi in range(len(self.s.meshes)):
+            o(f"q_sl{mi}, q_of{mi} = mode_slope_offset(q_md{mi}, p[{self.L.mesh[mi]['g']}])", I)
+        self._mode_rk4(o, I, nv, S, h, ("q_ka{}", "q_fa{}"), ("q_km{}", "q_fm{}"), end)
 
     def split_step(self, nv: int) -> str:
         """Source of split_step (nv = 0) / split_step_t (nv = 1, with the tangent vector):
