@@ -84,7 +84,6 @@ def assemble(axis: dict, directions: list[str], settings: dict, results: dict, m
     col = {name: i for i, name in enumerate(STAT_NAMES)}
     period = np.full((D, n), -1, dtype=np.int64)
     klass = np.full((D, n), "failed", dtype=object)
-    regime = np.full((D, n), "failed", dtype=object)
     settled = np.full((D, n), -1, dtype=np.int8)
     K01 = np.full((D, n), np.nan)
     omegas = np.asarray(axis["omegas"], dtype=float)
@@ -116,8 +115,6 @@ def assemble(axis: dict, directions: list[str], settings: dict, results: dict, m
             klass[d, i] = classify(per, lam, k, kept_time=kept, samples=py.shape[-1],
                                    settled=ok)
             period[d, i] = -1 if per is None else per
-            regime[d, i] = impact_regime(st[0, col["contact_loss_fraction"]],
-                                         st[0, col["back_contact_fraction"]])
     dims2 = ("direction", "value")
     dims3 = ("direction", "value", "sample")
     data = {
@@ -137,8 +134,9 @@ def assemble(axis: dict, directions: list[str], settings: dict, results: dict, m
     systems = [m.system for m in axis["models"]]
     q = quantity_arrays(systems, stats, STAT_NAMES, settings["periods"])
     mesh_names = list(systems[0].mesh_names)
+    regimes = [_impact_regimes(stats, col, failed, m) for m in range(nm)]
     if nm > 1:
-        data.update(_per_mesh_variables(mesh_names, P, stats, col, failed, dims2, dims3))
+        data.update(_per_mesh_variables(mesh_names, P, stats, col, regimes, dims2, dims3))
         data["period"][2]["units"] = "periods T (the common period of the excitations)"
     for qname, (units, long_name) in names.items():
         if nm == 1:
@@ -149,7 +147,7 @@ def assemble(axis: dict, directions: list[str], settings: dict, results: dict, m
     iso = _iso_dynamic_factor(axis)
     if iso is not None:
         data["dynamic_factor_iso6336"] = iso
-    data["impact_regime"] = (dims2, regime, {"long_name": REGIME_DOC})
+    data["impact_regime"] = (dims2, regimes[0], {"long_name": REGIME_DOC})
     if nm > 1:  # the variables of one mesh: the reference mesh's, and they say so
         for name in ("poincare_y", "poincare_y_dot", *(v for v, _, _ in STAT_VARS),
                      "impact_regime"):
@@ -201,10 +199,19 @@ REGIME_DOC = ("no-impact (teeth never separate) | single-sided (separate, no bac
               "contact) | double-sided (back-flank impacts)")
 
 
-def _per_mesh_variables(mesh_names, P, stats, col, failed, dims2, dims3) -> dict:
+def _impact_regimes(stats, col, failed, m: int) -> np.ndarray:
+    """(direction, value) impact regime of mesh m at every point, ``failed`` where the point
+    failed."""
+    regime = np.vectorize(impact_regime, otypes=[object])(
+        stats[:, :, m, col["contact_loss_fraction"]], stats[:, :, m, col["back_contact_fraction"]])
+    regime[failed] = "failed"
+    return regime
+
+
+def _per_mesh_variables(mesh_names, P, stats, col, regimes, dims2, dims3) -> dict:
     """A train's variables of each mesh, named as a train's other outputs name them
     (``<name>_<mesh>``, as ``y_<mesh>`` in simulate's poincare.csv): its Poincare samples, the
-    statistics of its y and its impact regime (``failed`` where the point failed)."""
+    statistics of its y and its impact regime (``regimes``, one array per mesh)."""
     out = {}
     for m, mesh in enumerate(mesh_names):
         of = f" of mesh '{mesh}'"
@@ -216,11 +223,7 @@ def _per_mesh_variables(mesh_names, P, stats, col, failed, dims2, dims3) -> dict
         for name, long_name, units in STAT_VARS:
             out[f"{name}_{mesh}"] = (dims2, stats[:, :, m, col[name]], {
                 "units": units, "mesh": mesh, "long_name": long_name + of})
-        regime = np.vectorize(impact_regime, otypes=[object])(
-            stats[:, :, m, col["contact_loss_fraction"]],
-            stats[:, :, m, col["back_contact_fraction"]])
-        regime[failed] = "failed"
-        out[f"impact_regime_{mesh}"] = (dims2, regime, {"mesh": mesh,
+        out[f"impact_regime_{mesh}"] = (dims2, regimes[m], {"mesh": mesh,
                                                         "long_name": REGIME_DOC + of})
     return out
 
