@@ -569,3 +569,26 @@ def test_params_of_a_train(capsys):
     assert rep["period_T"]["mesh_cycles"] == {"stage1": 67, "stage2": 23}
     assert main(["params", "examples/two_stage.toml"]) == 0
     assert "common period T = 67/21 input revolutions" in capsys.readouterr().out
+
+
+def test_too_few_steps_for_a_slow_train_names_the_speed_and_the_steps_needed(tmp_path):
+    """At a low input speed the mesh period is long against the stiffest mode: the refusal
+    names the lowest speed of the sweep in rpm, its w_bar, and a step count that the check
+    then accepts (one fewer it refuses)."""
+    import re
+
+    from geardyn.numerics.integrators.rk4 import check_steps
+    model = geardyn.load("examples/two_stage.toml")
+    with pytest.raises(ConfigError) as e:
+        geardyn.sweep(model, speed=(500.0, 3000.0, 3), periods=2, transient=0)
+    msg = str(e.value)
+    w = model.omega_from_speed(500.0)
+    assert f"w_bar = {w:g} (500 rpm)" in msg
+    need = int(re.search(r"needs at least (\d+) steps", msg).group(1))
+    assert need > 128
+    check_steps(model.system, w, need)
+    with pytest.raises(ConfigError):
+        check_steps(model.system, w, need - 1)
+    # simulate refuses the same before any work, naming the speed
+    with pytest.raises(ConfigError, match=r"\(500 rpm\)"):
+        geardyn.simulate(model, speed=500.0, method="rk4", periods=2, transient=0)

@@ -584,7 +584,7 @@ def basins(model, *, omega=None, speed=None, plane=None, range=None,  # noqa: A0
         progress(0, total)
     if integrators.runs_lanes(st["method"]):
         from .numerics.integrators.rk4 import check_steps
-        check_steps(system, op.omega, st["steps_per_period"])
+        check_steps(system, op.omega, st["steps_per_period"], op.speed_rpm)
     xs, vs, Q = grid_starts(system, ia, ib, rng, n, m)
     t1 = time.perf_counter()
     lanes = run_chunks(plan_starts(system, op.omega, Q, st), total, workers, scheduler,

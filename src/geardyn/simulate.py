@@ -541,7 +541,8 @@ def simulate(model, omega: float | None = None, *, speed: float | None = None,
         initial = sim["initial"]
     check_common(omega, periods, transient)
     if integ.capabilities.lanes:  # RK4 stores every step
-        from .numerics.integrators.rk4 import steps_per_T
+        from .numerics.integrators.rk4 import check_steps, steps_per_T
+        check_steps(system, omega, opts.steps_per_period, speed)
         M = steps_per_T(system, opts.steps_per_period)
     else:
         M = int(opts.samples_per_period) * system.max_cycles  # per period T

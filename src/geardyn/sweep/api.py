@@ -58,7 +58,7 @@ def _check_steps(axis, steps_per_period: int) -> None:
     set at its lowest w_bar (an omega or speed sweep is one set: one check for all its
     points)."""
     check_steps_once([m.system for m in axis["models"]], [float(w) for w in axis["omegas"]],
-                     steps_per_period)
+                     steps_per_period, axis["speeds"])
 
 
 def _points_requested(omega, speed, param) -> int | None:

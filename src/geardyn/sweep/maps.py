@@ -293,7 +293,8 @@ def regime_map(model, *, omega=None, speed=None, param=None, direction="independ
         progress(0, total)  # at once: a progress bar shows before the steps check and the plan
     if integrators.runs_lanes(st["method"]):
         check_steps_once([m.system for m in flat["models"]],
-                         [float(w) for w in flat["omegas"]], st["steps_per_period"])
+                         [float(w) for w in flat["omegas"]], st["steps_per_period"],
+                         flat["speeds"])
     groups = _plan(flat, N, M, st)
     meta = _meta(model, key, pvals, flat, N, M, st, groups)
     _check_transient(flat, N, M, st)

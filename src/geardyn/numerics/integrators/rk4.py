@@ -52,35 +52,42 @@ def steps_per_T(system, steps_per_period: int) -> int:
     return int(math.ceil(need / lcm) * lcm)
 
 
-def check_steps(system, omega: float, steps_per_period: int) -> None:
-    """Refuse too few RK4 steps per period for the stiffest mode (naming it)."""
+def check_steps(system, omega: float, steps_per_period: int, speed_rpm: float | None = None
+                ) -> None:
+    """Refuse too few RK4 steps per period for the stiffest mode (naming it, and the speed
+    [rpm] of the operating point where it is known)."""
     from ..linear import required_steps_per_period
     if isinstance(steps_per_period, bool) or not (
             isinstance(steps_per_period, (int, np.integer)) and steps_per_period >= 4):
         raise ConfigError(f"steps_per_period must be a whole number >= 4, got {steps_per_period!r}")
     need, name, rate = required_steps_per_period(system, omega)
     if steps_per_period < need:
+        at = f"w_bar = {omega:g}"
+        if speed_rpm is not None and math.isfinite(speed_rpm):
+            at += f" ({speed_rpm:.6g} rpm)"
         raise ConfigError(
             f"steps_per_period = {steps_per_period} is too few for the stiffest mode, {name} "
-            f"(|lambda| = {rate:.3g} wn): at w_bar = {omega:g} RK4 needs at least {need} steps "
+            f"(|lambda| = {rate:.3g} wn): at {at} RK4 needs at least {need} steps "
             "per period")
 
 
-def check_steps_once(systems, omegas, steps_per_period: int) -> None:
+def check_steps_once(systems, omegas, steps_per_period: int, speeds_rpm=None) -> None:
     """:func:`check_steps` once per distinct parameter set, at its lowest w_bar (the steps
-    needed grow with the period)."""
+    needed grow with the period); ``speeds_rpm``, where given, the points' speeds [rpm] for
+    the message."""
+    speeds = [None] * len(omegas) if speeds_rpm is None else [float(v) for v in speeds_rpm]
     lowest: dict = {}
-    for s, w in zip(systems, omegas):
+    for s, w, v in zip(systems, omegas, speeds):
         k = id(s)
         if k not in lowest or w < lowest[k][1]:
-            lowest[k] = (s, float(w))
+            lowest[k] = (s, float(w), v)
     seen = {}
-    for s, w in lowest.values():
+    for s, w, v in lowest.values():
         key = (s, w) if _hashable(s) else (id(s), w)
         if key in seen:
             continue
         seen[key] = True
-        check_steps(s, w, steps_per_period)
+        check_steps(s, w, steps_per_period, v)
 
 
 def _hashable(s) -> bool:
