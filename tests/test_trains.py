@@ -592,3 +592,24 @@ def test_too_few_steps_for_a_slow_train_names_the_speed_and_the_steps_needed(tmp
     # simulate refuses the same before any work, naming the speed
     with pytest.raises(ConfigError, match=r"\(500 rpm\)"):
         geardyn.simulate(model, speed=500.0, method="rk4", periods=2, transient=0)
+
+
+def test_train_simulate_defaults_count_cycles_of_the_fastest_mesh():
+    """A train's default transient is as many stage-1 cycles as a pair's 500 (ceil(500 / 67) =
+    8 periods T of the 21/67 x 23/71 gearbox, not 500 T = 33,500 cycles), long enough that
+    the response has settled (the statistics agree with a 100 T transient), and its default
+    stored series the last max(10, ceil(200 / 67)) = 10 periods T, said in summary.json; a
+    pair keeps 500 and every period."""
+    model = geardyn.load("examples/two_stage.toml")
+    r = geardyn.simulate(model, speed=1500.0, method="rk4", periods=12, lyapunov=False)
+    assert r.transient == math.ceil(500 / 67) == 8
+    assert r.series_periods == 10
+    s = r.summary
+    assert s["series_periods"] == 10 and "last 10 of the 12 kept periods T" in s["series_note"]
+    long = geardyn.simulate(model, speed=1500.0, method="rk4", periods=12, transient=100,
+                            lyapunov=False)
+    for a, b in zip(s["meshes"], long.summary["meshes"]):
+        for k in ("y_rms", "y_max", "y_min"):
+            assert a[k] == pytest.approx(b[k], abs=1e-6)
+    pair = geardyn.simulate({"nondimensional": BASE}, omega=1.0, method="rk4", periods=20, lyapunov=False)
+    assert pair.transient == 500 and pair.series_periods is None

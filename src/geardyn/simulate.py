@@ -40,6 +40,8 @@ DEFAULT_TRANSIENT = settings.SIMULATE["transient"]
 #: last whole periods that fit (``series_periods``); its statistics, Poincare samples and
 #: Lyapunov exponent still cover every kept period
 SERIES_CAP_BYTES = 2 ** 30
+#: a train's default stored series holds at least this many periods T
+TRAIN_SERIES_MIN_PERIODS = 10
 #: Poincare samples (the last ones) the period detector looks at
 DETECT_WINDOW = 64
 
@@ -220,7 +222,8 @@ class Response:
             s["series_note"] = (
                 f"the time series (response.nc / timeseries.csv, the time history, spectrum "
                 f"and phase portrait) holds the last {self.series_periods} of the "
-                f"{self.periods} kept mesh periods; the statistics, the Poincare samples and "
+                f"{self.periods} kept {'periods T' if model.is_train else 'mesh periods'}; "
+                "the statistics, the Poincare samples and "
                 "the Lyapunov exponent cover all of them")
         s["units"].update({k: u for k, (u, _) in quantity_names(system).items()})
         if not model.is_train:
@@ -481,7 +484,8 @@ def simulate(model, omega: float | None = None, *, speed: float | None = None,
         Periods T kept for analysis (default 200, or ``[simulation] periods``); T is the mesh
         period of a pair, the common period of all excitations of a train.
     transient : int
-        Periods T discarded first (default 500).
+        Periods T discarded first (default 500 for a pair, or ``[simulation] transient``; for
+        a train as many cycles of its fastest mesh: :func:`default_transient`).
     method : str
         Integrator from the registry (:func:`geardyn.numerics.integrators.names`): default
         ``adaptive`` (Dormand-Prince 5(4) with the gap crossings located), ``rk4``, ``scipy``.
@@ -502,7 +506,8 @@ def simulate(model, omega: float | None = None, *, speed: float | None = None,
     series_periods : int, optional
         Periods of the time series to keep (the last ones; ``adaptive`` and ``rk4``).
         Default: all ``periods`` while the series takes at most :data:`SERIES_CAP_BYTES`
-        (1 GiB), else the last periods that fit; ``summary.json`` then says so
+        (1 GiB), else the last periods that fit; for a train the last max(10, ceil(200 / c))
+        periods T, c the cycles of its fastest mesh in T; ``summary.json`` then says so
         (``series_periods``, ``series_note``). The statistics, the Poincare samples and the
         Lyapunov exponent always cover all ``periods``.
     progress : callable(done, total), optional
@@ -522,7 +527,8 @@ def simulate(model, omega: float | None = None, *, speed: float | None = None,
     sim = simulation_defaults(model)
     defaults = {**settings.SIMULATE, **sim}
     periods = int(defaults["periods"]) if periods is None else periods
-    transient = int(defaults["transient"]) if transient is None else transient
+    if transient is None:
+        transient = int(sim["transient"]) if "transient" in sim else default_transient(system)
     if method is None:
         method = defaults["method"]
         try:
@@ -546,7 +552,7 @@ def simulate(model, omega: float | None = None, *, speed: float | None = None,
         M = steps_per_T(system, opts.steps_per_period)
     else:
         M = int(opts.samples_per_period) * system.max_cycles  # per period T
-    K = _series_periods(series_periods, periods, M, integ, system.n_state)
+    K = _series_periods(series_periods, periods, M, integ, system.n_state, system.max_cycles)
     check_memory(memory_estimate(method, periods, K, M, lyapunov, system.n_state),
                  f"simulate ({periods} kept mesh periods, a time series of {K} periods x {M} "
                  f"{'steps' if integ.capabilities.lanes else 'samples'} per period)",
@@ -607,14 +613,31 @@ def simulate(model, omega: float | None = None, *, speed: float | None = None,
                     mesh_stats=run.mesh_stats)
 
 
-def _series_periods(series_periods, periods: int, M: int, integ, n_state: int = 10) -> int:
-    """Periods of the stored time series (the last ones), from ``series_periods``."""
+def default_transient(system) -> int:
+    """The default transient [periods T]: as many cycles of the fastest excitation as a pair's
+    default (``settings.SIMULATE['transient']`` mesh periods; a pair's T is one cycle), so
+    ceil(500 / c) for a train whose T spans c cycles of its fastest mesh (8 T for a 21/67 x
+    23/71 gearbox, whose T holds 67 stage-1 cycles: 500 T would be 33,500 of them).
+    :func:`transient_check` still warns where the slowest mode needs longer."""
+    return max(1, math.ceil(DEFAULT_TRANSIENT / system.max_cycles))
+
+
+def _series_periods(series_periods, periods: int, M: int, integ, n_state: int = 10,
+                    cycles: int = 1) -> int:
+    """Periods of the stored time series (the last ones), from ``series_periods``. By default
+    a pair keeps all (up to :data:`SERIES_CAP_BYTES`); a train whose T spans ``cycles`` > 1
+    cycles of its fastest mesh keeps the last max(:data:`TRAIN_SERIES_MIN_PERIODS`,
+    ceil(200 / cycles)) periods T, at least as many cycles as a pair's default 200 (all of
+    them would be a file of hundreds of MB)."""
     partial = integ.capabilities.lanes or integ.capabilities.tangents
     if series_periods is None:
         if not partial:  # scipy's statistics come from the stored series
             return periods
         fit = SERIES_CAP_BYTES // (_held_samples(integ.name, M) * n_state * 8)
-        return int(min(periods, max(fit, 10)))
+        K = min(periods, max(fit, 10))
+        if cycles > 1:
+            K = min(K, max(TRAIN_SERIES_MIN_PERIODS, math.ceil(DEFAULT_PERIODS / cycles)))
+        return int(K)
     if isinstance(series_periods, bool) or not isinstance(series_periods, (int, np.integer)) \
             or series_periods < 1:
         raise ConfigError(f"series_periods must be a whole number >= 1, got {series_periods!r}")

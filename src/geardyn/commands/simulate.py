@@ -27,10 +27,11 @@ def register(sub) -> None:
                    help="output samples per mesh period for the adaptive and scipy methods "
                         "(default 64); the statistics always use at least 64")
     p.add_argument("--series-periods", type=positive_int, default=None, metavar="N",
-                   help="mesh periods of the time series kept for the files and the figure "
+                   help="periods T of the time series kept for the files and the figure "
                         "(the last N; default: all --periods up to 1 GiB of series, else the "
-                        "last periods that fit, noted in summary.json); the statistics, "
-                        "Poincare map and Lyapunov exponent cover all --periods")
+                        "last periods that fit; a train's last max(10, ceil(200 / c)) periods "
+                        "T, c the cycles of its fastest mesh in T; noted in summary.json); the "
+                        "statistics, Poincare map and Lyapunov exponent cover all --periods")
     p.add_argument("--lyapunov", action=argparse.BooleanOptionalAction, default=None,
                    help="compute the largest Lyapunov exponent (default: on, except for "
                         "--method scipy); --no-lyapunov skips it (about half the cost)")
