@@ -161,6 +161,29 @@ def test_too_few_steps_names_the_mode(nondim_cfg, tmp_path, capsys):
     err = capsys.readouterr().err
     assert rc == 2 and "too few for the stiffest mode" in err and "needs at least" in err
     assert not (tmp_path / "o").exists()
+    # the library names its keyword, the command line its flag
+    assert err.startswith("geardyn: error: --steps-per-period = 8 is too few")
+
+
+def test_library_keywords_in_errors_read_as_the_commands_flags(nondim_cfg, tmp_path, capsys):
+    """A library error names its keyword arguments (at_omega, starts, direction); the command
+    line shows its own flags in their place (sweep's operating point of --param is --omega or
+    --speed), and leaves config keys (quoted, or the valid-key list) as they are."""
+    assert main(["sweep", str(nondim_cfg), "--param", "Fm", "0.05", "0.2", "5", "--out",
+                 str(tmp_path / "a")]) == 2
+    err = capsys.readouterr().err
+    assert "needs the operating point: --omega (w_bar) or --speed [rpm]" in err
+    assert "at_omega" not in err and "omega/speed in the config's [simulation]" in err
+    assert main(["sweep", str(nondim_cfg), "--omega", "0.5", "1", "4", "--starts", "4",
+                 "--direction", "up", "--out", str(tmp_path / "b")]) == 2
+    assert "--starts (several initial states per point) needs --direction 'independent'" in \
+        capsys.readouterr().err
+    bad = tmp_path / "bad.toml"
+    bad.write_text(nondim_cfg.read_text() + "\n[simulation]\nsteps_per_perod = 64\n")
+    assert main(["simulate", str(bad), "--omega", "0.5", "--out", str(tmp_path / "c")]) == 2
+    err = capsys.readouterr().err
+    assert "did you mean 'steps_per_period'?" in err and ", steps_per_period," in err
+    assert not any((tmp_path / d).exists() for d in "abc")
 
 
 @pytest.mark.parametrize("method", ["adaptive", "rk4"])

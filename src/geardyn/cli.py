@@ -59,7 +59,36 @@ def build_parser() -> argparse.ArgumentParser:
                 continue  # a command not built yet
             raise
         mod.register(sub)
+    for name, p in sub.choices.items():  # the command's own parser, for its errors' flags
+        p.set_defaults(_parser=p)
     return parser
+
+
+#: library keywords that a command's --param operating point gives by another flag
+_POINT_FLAGS = {"at_omega": "--omega", "at_speed": "--speed"}
+
+
+def _in_flags(e: GeardynError, parser: argparse.ArgumentParser | None) -> str:
+    """A library error as the command line's user reads it: the library names its keyword
+    arguments (``steps_per_period``, ``at_omega``: the error's ``keywords``); where one is a
+    flag of this command, the flag stands in its place (``--steps-per-period``, ``--omega``)."""
+    import re
+    message = str(e)
+    keywords = getattr(e, "keywords", ())
+    if parser is None or not keywords:
+        return message
+    flags = {}
+    have = parser._option_string_actions
+    for k in keywords:
+        flag = "--" + k.replace("_", "-")
+        if k in _POINT_FLAGS and "--param" in have and _POINT_FLAGS[k] in have:
+            flags[k] = _POINT_FLAGS[k]
+        elif flag in have:
+            flags[k] = flag
+    if not flags:
+        return message
+    pattern = re.compile(r"(?<![\w'\"-])(" + "|".join(map(re.escape, flags)) + r")(?![\w'\"])")
+    return pattern.sub(lambda m: flags[m.group(1)], message)
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):
@@ -81,7 +110,8 @@ def main(argv: list[str] | None = None) -> int:
             check_output_dir(out)  # before any work: every command with --out
         return int(args.func(args) or 0)
     except GeardynError as e:
-        print(f"geardyn: error: {e}", file=sys.stderr)
+        print(f"geardyn: error: {_in_flags(e, getattr(args, '_parser', None))}",
+              file=sys.stderr)
         return 2
     except KeyboardInterrupt as e:  # one line; a command may say how to resume
         term = isinstance(e, Terminated) or getattr(e, "terminated", False)

@@ -10,7 +10,14 @@ import difflib
 
 
 class GeardynError(ValueError):
-    """Bad input or an impossible request; the message names the offending key or value."""
+    """Bad input or an impossible request; the message names the offending key or value.
+
+    ``keywords``: the library keyword arguments the message names (``steps_per_period``,
+    ``at_omega``), so that the command line can put its own flags in their place."""
+
+    def __init__(self, *args, keywords: tuple[str, ...] = ()):
+        super().__init__(*args)
+        self.keywords = tuple(keywords)
 
 
 class ConfigError(GeardynError):

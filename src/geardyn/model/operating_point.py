@@ -215,7 +215,8 @@ def axis(model, *, omega=None, speed=None, param=None, at_omega=None, at_speed=N
         at_omega, at_speed = sim.get("omega"), sim.get("speed")
         if at_omega is None and at_speed is None:
             raise ConfigError(f"a sweep of '{name}' needs the operating point: at_omega (w_bar) "
-                              "or at_speed [rpm] (or omega/speed in the config's [simulation])")
+                              "or at_speed [rpm] (or omega/speed in the config's [simulation])",
+                              keywords=("at_omega", "at_speed"))
     if at_speed is not None:
         point = OperatingPoint(math.nan, _positive("at_speed", at_speed))
     else:

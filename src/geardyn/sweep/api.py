@@ -454,7 +454,7 @@ def sweep(model, *, omega=None, speed=None, param=None, at_omega=None, at_speed=
         if st["direction"] != "independent":
             raise ConfigError(f"starts (several initial states per point) needs direction "
                               f"'independent'; {st['direction']!r} continues one state from "
-                              "point to point")
+                              "point to point", keywords=("starts", "direction"))
     n = _points_requested(omega, speed, param)
     if n is not None:  # before the per-point axis is built
         _check_memory(n * K, st, workers, scheduler, "this sweep")

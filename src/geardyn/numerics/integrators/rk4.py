@@ -68,7 +68,7 @@ def check_steps(system, omega: float, steps_per_period: int, speed_rpm: float | 
         raise ConfigError(
             f"steps_per_period = {steps_per_period} is too few for the stiffest mode, {name} "
             f"(|lambda| = {rate:.3g} wn): at {at} RK4 needs at least {need} steps "
-            "per period")
+            "per period", keywords=("steps_per_period",))
 
 
 def check_steps_once(systems, omegas, steps_per_period: int, speeds_rpm=None) -> None:
