@@ -613,3 +613,21 @@ def test_train_simulate_defaults_count_cycles_of_the_fastest_mesh():
             assert a[k] == pytest.approx(b[k], abs=1e-6)
     pair = geardyn.simulate({"nondimensional": BASE}, omega=1.0, method="rk4", periods=20, lyapunov=False)
     assert pair.transient == 500 and pair.series_periods is None
+
+
+def test_base_radii_out_of_the_teeth_ratio_are_warned_about():
+    """r_b = m z cos(alpha) / 2 for both gears of a mesh: radii off the teeth's ratio by more
+    than 1e-4 are warned about (naming the mesh, the gear and the radius the teeth give), since
+    the static torques then miss the balance; the examples are consistent (no warning)."""
+    import tomllib
+    import warnings
+    for f in ("examples/two_stage.toml", "examples/idler_train.toml"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            geardyn.load(f)
+    cfg = tomllib.loads(open("examples/two_stage.toml").read())
+    g1 = next(g for g in cfg["gear"] if g["name"] == "gear1")
+    g1["base_radius"] *= 1.001
+    with pytest.warns(UserWarning, match=r"\[\[mesh\]\] 'stage1': the base radii of 'pinion1' "
+                                          r"and 'gear1'.*67/21: 0\.07869\d+ m for 'gear1'"):
+        geardyn.load(cfg)

@@ -167,7 +167,31 @@ def train_from_config(cfg: dict, name: str = "train") -> Train:
                   input_torque=t.get("input_torque", 0.0), torque_harmonics=th,
                   name=t.get("name", name))
     train.check()
+    _check_radii(train)
     return train
+
+
+#: base radii of a mesh's two gears whose ratio differs from their teeth's by more than this
+#: (relative) are warned about
+RADIUS_RATIO_TOL = 1e-4
+
+
+def _check_radii(train: Train) -> None:
+    """Warn where a mesh's base radii are not in the ratio of its tooth numbers (r_b = m z
+    cos(alpha) / 2 for both gears of a mesh): the speeds follow the teeth and the forces the
+    radii, so the static torques then miss the balance by as much (a typo, or too few digits)."""
+    import warnings
+    gears = {g.name: g for g in train.gears}
+    for m in train.meshes:
+        a, b = gears[m.driving], gears[m.driven]
+        want = a.base_radius * b.teeth / a.teeth
+        err = b.base_radius / want - 1.0
+        if abs(err) > RADIUS_RATIO_TOL:
+            warnings.warn(
+                f"[[mesh]] '{m.name}': the base radii of '{a.name}' and '{b.name}' "
+                f"({a.base_radius:.6g} m, {b.base_radius:.6g} m) are not in the ratio of their "
+                f"teeth ({b.teeth}/{a.teeth}: {want:.7g} m for '{b.name}'), {err:+.1e} "
+                "relative; the speeds follow the teeth, the forces the radii", stacklevel=2)
 
 
 # ---- key paths (sweeps, continuation) ------------------------------------------------------
