@@ -17,9 +17,9 @@ def test_steps_check_once_per_parameter_set_and_progress_first(monkeypatch):
     events = []
     real = RK4.check_steps
 
-    def spy(nd, w, n):
+    def spy(nd, w, n, speed_rpm=None):
         events.append(("check", round(w, 12)))
-        return real(nd, w, n)
+        return real(nd, w, n, speed_rpm)
     monkeypatch.setattr(RK4, "check_steps", spy)
     geardyn.sweep(ND, omega=(0.8, 1.2, 50), periods=4, transient=0, samples=2,
                   progress=lambda d, t: events.append(("progress", d, t)))
