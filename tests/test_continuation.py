@@ -8,6 +8,7 @@ which has period doublings near w_bar = 2."""
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -89,11 +90,22 @@ def test_softening_resonance_folds_bracket_the_sweep_jumps_and_stable_parts_matc
     m = _model(SDOF)
     br = continue_orbit(m, omega=(0.4, 1.0))
     folds = sorted(b.value for b in br.bifurcations if b.kind == "fold")
-    assert len(folds) == 2 and [b.kind for b in br.bifurcations] == ["fold", "fold"]
-    for b in br.bifurcations:
-        assert abs(b.critical - 1) < 1e-6
+    assert len(folds) == 2 and [b.kind for b in br.bifurcations] == ["grazing", "fold", "fold"]
+    for b in br.bifurcations[1:]:
+        assert abs(b.critical - 1) < 1e-6 and b.located
+    # the grazing: in contact the oscillator is linear, y = 1 + Fm + |Y| cos(...), |Y| = ea w^2
+    # / sqrt((1 - w^2)^2 + (2 xi w)^2), and contact loss begins where |Y| = Fm = ea: w^4 =
+    # (1 - w^2)^2 + 4 xi^2 w^2, w = 1 / sqrt(2 - 4 xi^2). y_min is taken on 64 samples per
+    # period, at most |Y| (1 - cos(pi / 64)) = 1.2e-4 b above the true minimum, which moves the
+    # located point by at most that over d|Y|/dw (about 0.3 b there): 4e-4 in w_bar
+    g = br.bifurcations[0]
+    xi = SDOF["xi55"]
+    assert g.value == pytest.approx(1 / math.sqrt(2 - 4 * xi ** 2), abs=4e-4)
+    assert g.flank == "drive" and g.mesh is None and g.critical is None
+    assert g.y_min == pytest.approx(1.0, abs=1e-9)
+    assert g.value < folds[1]
     # the middle part between the folds is unstable, the outer parts stable
-    i0, i1 = sorted(b.index for b in br.bifurcations)
+    i0, i1 = sorted(b.index for b in br.bifurcations if b.kind == "fold")
     assert not br.stable[i0 + 1:i1].any() and br.stable[:i0].all() and br.stable[i1 + 1:].all()
     # at w_bar = 0.6 three orbits: two stable, one unstable between them
     sols = br.solutions_at(0.6)

@@ -93,7 +93,10 @@ def test_shooting_and_hb_branches_locate_their_folds_by_the_same_engine_routine(
     m = _model(SDOF)
     sh = continue_orbit(m, omega=(0.70, 0.75), guess="linear", max_param_step=0.04)
     hb = hb_branch(m, omega=(0.70, 0.75), harmonics=16, max_param_step=0.04)
-    assert calls == [(ShootingResidual, "fold"), (HBResidual, "fold")]
+    # the shooting branch also locates where contact loss begins (its y_min passes 1) on the
+    # way up; harmonic balance locates folds only
+    assert calls == [(ShootingResidual, "grazing/0/drive"), (ShootingResidual, "fold"),
+                     (HBResidual, "fold")]
     sh_folds = [b.value for b in sh.bifurcations if b.kind == "fold"]
     hb_folds = [f["omega"] for f in hb.folds]
     assert len(sh_folds) == len(hb_folds) == 1 and 0.70 < sh_folds[0] < 0.75
@@ -272,3 +275,23 @@ def test_a_shooting_failure_names_the_arguments_not_command_line_flags():
         find_orbit(m, omega=1.6, guess="equilibrium", max_iter=1)
     msg = str(e.value)
     assert "guess" in msg and "transient" in msg and "period" in msg and "--" not in msg
+
+
+def test_a_period_doubling_whose_location_ends_on_a_jump_is_marked_not_located():
+    """det(M + I) changed sign, but the located point has no multiplier near -1 (the test
+    function jumped between the two points, as the multipliers of an orbit grazing a flank
+    can): the point is kept, marked not located, said so in its line and its JSON, and not
+    switched at; one with a multiplier at -1 is located."""
+    par = cont_mod.make_parameter(_model(SDOF), "omega", 1.8, 2.2, None, None)
+    res = ShootingResidual(par, 1, 1e-10, 1e-12, 1e-9, 1e-6, 64)
+    for lam, located in (([-1.0 + 1e-7, 0.3, 0.01 + 0.2j, 0.01 - 0.2j], True),
+                         ([-8e-12, 0.3, 1.2, 0.01], False)):
+        p = engine_mod.Point(np.zeros(3), np.array([0, 0, 1.0]), 1, None,
+                             {"multipliers": np.array(lam, dtype=complex)})
+        assert res.accept(p, "period-doubling")
+        assert (not p.info.get("unlocated", False)) == located
+    bif = cont_mod.BifurcationPoint(
+        kind="period-doubling", index=3, value=2.0, omega=2.0, speed_rpm=None,
+        state=np.zeros(2), multipliers=np.array(lam, dtype=complex), critical=-8e-12 + 0j,
+        period=1, y_max=1.3, y_min=0.9, located=False)
+    assert "NOT LOCATED" in bif.describe() and bif.to_dict()["located"] is False

@@ -114,9 +114,7 @@ def run(args) -> int:
         print(f"{model.name}: {lab}: period-{br.period}, {len(br)} points, "
               f"{int(br.stable.sum())} stable, {br.wall_time_s:.2f} s; {br.stop_reason}")
         for b in br.bifurcations:
-            c = b.critical
-            print(f"  {b.kind:16s} {par} = {b.value:.10g}  (w_bar = {b.omega:.8g}; multiplier "
-                  f"{c.real:+.6f}{c.imag:+.6f}i; y_max = {b.y_max:.5g} b)")
+            print(f"  {b.kind:16s} {par} = {b.value:.10g}  ({b.describe()})")
     for n in result.notes:
         print(f"note: {n}")
     for p in paths:

@@ -72,6 +72,13 @@ DEFAULT_MAX_POINTS = 3000
 DEFAULT_FD_STEP = 1e-6
 DEFAULT_MAX_ANGLE_DEG = 20.0
 CORRECTOR_ITER = 8
+#: a located period-doubling or branch point whose critical multiplier is farther than this
+#: from -1 or +1 was not located: the test function jumped between its two neighbours instead
+#: of passing zero (a non-smooth point, e.g. where a mesh grazes), and the point says so
+LOCATED_TOL = 1e-3
+#: the flanks a mesh's y_min grazes: contact loss begins where y_min passes +1 (the drive
+#: flank), back-flank contact where it passes -1
+FLANKS = (("drive", 1.0), ("back", -1.0))
 #: branch switching: the amplitude of the first step along the critical eigenvector [b]
 DEFAULT_SWITCH_AMPLITUDE = 1e-2
 
@@ -158,7 +165,7 @@ def make_parameter(model: Model, name: str, start: float, stop: float,
         if "omega" not in sim and "speed" not in sim:
             raise ConfigError(f"continuing the config key '{name}' needs the operating point: "
                               "give at_omega (w_bar) or at_speed [rpm], or omega or speed in the "
-                              "config's [simulation] table")
+                              "config's [simulation] table", keywords=("at_omega", "at_speed"))
         at_omega, at_speed = sim.get("omega"), sim.get("speed")
     if at_speed is not None:
         model.omega_from_speed(float(at_speed))
@@ -180,7 +187,9 @@ class BifurcationPoint:
     Attributes
     ----------
     kind : str
-        ``fold``, ``period-doubling``, ``neimark-sacker`` or ``branch-point``.
+        ``fold``, ``period-doubling``, ``neimark-sacker``, ``branch-point`` or ``grazing`` (a
+        mesh's y_min passes +1, where contact loss begins, or -1, where back-flank contact
+        begins: ``mesh`` and ``flank`` say which).
     index : int
         Its index in the branch arrays.
     value : float
@@ -191,11 +200,22 @@ class BifurcationPoint:
     state : (10,) array
         The orbit's state at the section [b].
     multipliers : (10,) complex array
-    critical : complex
-        The multiplier on the unit circle (+1, -1 or the complex pair member).
+    critical : complex or None
+        The multiplier on the unit circle (+1, -1 or the complex pair member); None for a
+        grazing.
     period : int
         Period of the branch it lies on.
     y_max, y_min : float
+        Of the first mesh, or of the grazing mesh [b].
+    located : bool
+        False where the location failed: the test function jumped between the neighbouring
+        points rather than passing zero (the multipliers of a non-smooth point, see
+        :data:`LOCATED_TOL`); the point is then the nearer neighbour, its ``critical`` not at
+        -1 or +1.
+    mesh : str or None
+        A train's mesh (the grazing mesh for ``grazing``; None for a pair).
+    flank : str or None
+        ``drive`` or ``back`` for a grazing.
     """
 
     kind: str
@@ -205,20 +225,40 @@ class BifurcationPoint:
     speed_rpm: float | None
     state: np.ndarray
     multipliers: np.ndarray
-    critical: complex
+    critical: complex | None
     period: int
     y_max: float
     y_min: float
     branch: int = 0
+    located: bool = True
+    mesh: str | None = None
+    flank: str | None = None
 
     def to_dict(self, parameter: str = "omega") -> dict:
         c = self.critical
         return {"kind": self.kind, "branch": self.branch, "period": self.period,
                 "parameter": parameter, "value": self.value, "omega": self.omega,
                 "speed_rpm": self.speed_rpm, "index": self.index,
-                "critical_multiplier": {"re": c.real, "im": c.imag, "abs": abs(c),
-                                        "angle_rad": math.atan2(c.imag, c.real)},
+                "critical_multiplier": None if c is None else {
+                    "re": c.real, "im": c.imag, "abs": abs(c),
+                    "angle_rad": math.atan2(c.imag, c.real)},
+                "located": self.located, "mesh": self.mesh, "flank": self.flank,
                 "y_max": self.y_max, "y_min": self.y_min, "state": self.state.tolist()}
+
+    def describe(self) -> str:
+        """One line: what the point is, the multiplier or the grazing mesh and flank."""
+        where = f"w_bar = {self.omega:.8g}"
+        if self.kind == "grazing":
+            mesh = f"mesh {self.mesh} " if self.mesh else ""
+            what = ("the drive flank (contact loss where y_min < 1)" if self.flank == "drive"
+                    else "the back flank (back-flank contact where y_min < -1)")
+            return f"{where}; {mesh}y_min = {self.y_min:+.5g} b grazes {what}"
+        c = self.critical
+        out = f"{where}; multiplier {c.real:+.6f}{c.imag:+.6f}i; y_max = {self.y_max:.5g} b"
+        if not self.located:
+            out += ("; NOT LOCATED: the multipliers jump between the neighbouring points (a "
+                    "non-smooth point such as a grazing?)")
+        return out
 
 
 @dataclass
@@ -534,8 +574,11 @@ class ShootingResidual(Residual):
         return np.append(ev.q, s), ev.residual, self._jacobian(ev, dPds), (ev, dPds), its
 
     def describe(self, data) -> dict:
-        lam = floquet_multipliers(data[0].monodromy)
-        return {"multipliers": lam, "tests": bifurcation_tests(lam)}
+        ev = data[0]
+        lam = floquet_multipliers(ev.monodromy)
+        y_min = [float(m["y_min"]) for m in ev.mesh_stats] if ev.mesh_stats else \
+            [float(ev.stats["y_min"])]
+        return {"multipliers": lam, "tests": bifurcation_tests(lam), "y_min": y_min}
 
     def where(self, s: float) -> str:
         return f"{self.par.name} = {self.par.value(s):.8g}"
@@ -549,11 +592,19 @@ class ShootingResidual(Residual):
                 min(abs(fa["fold"]), abs(fb["fold"])) > 1e-8 and \
                 min(abs(a.tangent[-1]), abs(b.tangent[-1])) > 1e-7:
             kinds.append("branch-point")
+        # grazings: a mesh's y_min passes a flank (internal kind "grazing/<mesh>/<flank>")
+        for mi, (ya, yb) in enumerate(zip(a.info["y_min"], b.info["y_min"])):
+            for flank, edge in FLANKS:
+                if (ya - edge) * (yb - edge) < 0:
+                    kinds.append(f"grazing/{mi}/{flank}")
         return kinds
 
     def test_value(self, p: Point, kind: str) -> float:
         if kind == "fold":
             return float(p.tangent[-1])
+        if kind.startswith("grazing/"):
+            _, mi, flank = kind.split("/")
+            return p.info["y_min"][int(mi)] - dict(FLANKS)[flank]
         tests = p.info["tests"]
         if kind == "period-doubling":
             return tests["period_doubling"]
@@ -571,6 +622,15 @@ class ShootingResidual(Residual):
         return b if off(b) < off(a) else a
 
     def accept(self, p: Point, kind: str) -> bool:
+        if kind in ("period-doubling", "branch-point"):
+            # kept either way (the test function did change sign), marked where the location
+            # ended on a jump of it rather than at a multiplier -1 / +1
+            target = -1.0 if kind == "period-doubling" else 1.0
+            mu = critical_multiplier(p.info["multipliers"],
+                                     "period-doubling" if target < 0 else "fold")
+            if abs(mu - target) > LOCATED_TOL:
+                p.info = {**p.info, "unlocated": True}
+            return True
         if kind != "neimark-sacker":
             return True
         # two real multipliers that meet and split into a complex pair change the count of
@@ -599,18 +659,32 @@ def _build_branch(eng: Engine, model, pts, stop, wall, opts, branch_id=0, parent
     lam = np.array([p.info["multipliers"] for p in pts])
     du = np.diff(np.array([p.u for p in pts]), axis=0)
     arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(du, axis=1))]) if N else np.zeros(0)
-    kinds = np.array([p.kind for p in pts], dtype=object)
+    kinds = np.array([p.kind.split("/")[0] for p in pts], dtype=object)
+    names = [m.name for m in model.system.meshes] if model.is_train else None
     bifs = []
     for i, p in enumerate(pts):
         if p.kind:
             mult = p.info["multipliers"]
-            crit = "fold" if (p.kind == "branch-point" or p.info.get("rejoin")) else p.kind
+            kind, mesh, flank, crit = p.kind, None, None, None
+            y_max, y_min = float(stats[i]["y_max"]), float(stats[i]["y_min"])
+            if kind.startswith("grazing/"):
+                kind, mi, flank = kind.split("/")
+                mi = int(mi)
+                ms = p.data[0].mesh_stats
+                if ms:
+                    y_max, y_min = float(ms[mi]["y_max"]), float(ms[mi]["y_min"])
+                mesh = None if names is None else names[mi]
+            else:
+                crit = critical_multiplier(mult, "fold" if (
+                    kind == "branch-point" or p.info.get("rejoin")) else kind)
+                if names is not None:
+                    mesh = names[0]
             bifs.append(BifurcationPoint(
-                kind=p.kind, index=i, value=float(values[i]), omega=float(omega[i]),
+                kind=kind, index=i, value=float(values[i]), omega=float(omega[i]),
                 speed_rpm=None if np.isnan(speed[i]) else float(speed[i]), state=p.x.copy(),
-                multipliers=mult.copy(), critical=critical_multiplier(mult, crit),
-                period=res.period, y_max=float(stats[i]["y_max"]),
-                y_min=float(stats[i]["y_min"]), branch=branch_id))
+                multipliers=mult.copy(), critical=crit, period=res.period, y_max=y_max,
+                y_min=y_min, branch=branch_id, located=not p.info.get("unlocated", False),
+                mesh=mesh, flank=flank))
     return Branch(
         model=model, parameter=par.name, unit=par.unit, period=res.period, values=values,
         omega=omega, speed_rpm=speed, states=states,
@@ -894,7 +968,7 @@ def follow_period_doublings(branch: Branch, depth: int = 1, *,
             tol = 1e-5 * abs(parent._par.span)
             children = []
             for bif in parent.bifurcations:
-                if bif.kind != "period-doubling" or _rejoins(parent, bif):
+                if bif.kind != "period-doubling" or not bif.located or _rejoins(parent, bif):
                     continue
                 ends = [c.bifurcations[-1].value for c in children if c.bifurcations
                         and c.stop_reason.startswith("rejoined")]

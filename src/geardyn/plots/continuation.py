@@ -8,7 +8,8 @@ import numpy as np
 from .common import new_figure
 
 MARKERS = {"fold": ("o", "fold (+1)"), "period-doubling": ("s", "period doubling (-1)"),
-           "neimark-sacker": ("D", "Neimark-Sacker"), "branch-point": ("X", "branch point")}
+           "neimark-sacker": ("D", "Neimark-Sacker"), "branch-point": ("X", "branch point"),
+           "grazing": ("^", "grazing (y_min = +-1)")}
 
 
 def _mesh_columns(system) -> tuple[int, int]:
@@ -193,7 +194,9 @@ def plot_branches(branches, ax=None, sweep=None, quantity: str = "y_max", both: 
         for b in br.bifurcations:
             mk, lab = MARKERS.get(b.kind, ("*", b.kind))
             key = ("bif", b.kind)
-            ax.plot([b.value], [b.y_max], mk, color="k", mfc="w", ms=7, zorder=3,
+            # a grazing on the y_min curve drawn (the first mesh's), the others on y_max
+            yb = br.y_min[b.index] if b.kind == "grazing" else b.y_max
+            ax.plot([b.value], [yb], mk, color="k", mfc="w", ms=7, zorder=3,
                     label=lab if key not in seen else None)
             seen.add(key)
     br0 = branches[0]
