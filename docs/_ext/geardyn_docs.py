@@ -41,6 +41,8 @@ RUNS = {
     "modes": ["examples/two_stage.toml"],
     "sweep": ["examples/gallery/sdof.toml", "--omega", "0.4", "1.0", "31", "--direction", "both",
               "--periods", "40", "--transient", "400"],
+    "map": ["examples/physical.toml", "--speed", "4000", "20000", "9", "--param", "T1", "20", "200",
+            "7", "--periods", "100", "--transient", "600"],
     "study": ["examples/nondimensional.toml", "--vary", "ka", "0", "0.2", "0.4", "--omega", "0.6",
               "2.0", "29", "--periods", "60", "--transient", "600"],
     "mesh-stiffness": ["examples/geometry.toml"],
