@@ -485,7 +485,7 @@ def simulate(model, omega: float | None = None, *, speed: float | None = None,
         period of a pair, the common period of all excitations of a train.
     transient : int
         Periods T discarded first (default 500 for a pair, or ``[simulation] transient``; for
-        a train as many cycles of its fastest mesh: :func:`default_transient`).
+        a train as many cycles of its fastest excitation: :func:`default_transient`).
     method : str
         Integrator from the registry (:func:`geardyn.numerics.integrators.names`): default
         ``adaptive`` (Dormand-Prince 5(4) with the gap crossings located), ``rk4``, ``scipy``.
@@ -507,7 +507,8 @@ def simulate(model, omega: float | None = None, *, speed: float | None = None,
         Periods of the time series to keep (the last ones; ``adaptive`` and ``rk4``).
         Default: all ``periods`` while the series takes at most :data:`SERIES_CAP_BYTES`
         (1 GiB), else the last periods that fit; for a train the last max(10, ceil(200 / c))
-        periods T, c the cycles of its fastest mesh in T; ``summary.json`` then says so
+        periods T, c the cycles of its fastest excitation (a mesh or a torque order) in T;
+        ``summary.json`` then says so
         (``series_periods``, ``series_note``). The statistics, the Poincare samples and the
         Lyapunov exponent always cover all ``periods``.
     progress : callable(done, total), optional
@@ -616,8 +617,9 @@ def simulate(model, omega: float | None = None, *, speed: float | None = None,
 def default_transient(system) -> int:
     """The default transient [periods T]: as many cycles of the fastest excitation as a pair's
     default (``settings.SIMULATE['transient']`` mesh periods; a pair's T is one cycle), so
-    ceil(500 / c) for a train whose T spans c cycles of its fastest mesh (8 T for a 21/67 x
-    23/71 gearbox, whose T holds 67 stage-1 cycles: 500 T would be 33,500 of them).
+    ceil(500 / c) for a train whose T spans c cycles of its fastest excitation, a mesh or a
+    torque order (8 T for a 21/67 x 23/71 gearbox, whose T holds 67 stage-1 cycles: 500 T
+    would be 33,500 of them).
     :func:`transient_check` still warns where the slowest mode needs longer."""
     return max(1, math.ceil(DEFAULT_TRANSIENT / system.max_cycles))
 
@@ -626,7 +628,7 @@ def _series_periods(series_periods, periods: int, M: int, integ, n_state: int = 
                     cycles: int = 1) -> int:
     """Periods of the stored time series (the last ones), from ``series_periods``. By default
     a pair keeps all (up to :data:`SERIES_CAP_BYTES`); a train whose T spans ``cycles`` > 1
-    cycles of its fastest mesh keeps the last max(:data:`TRAIN_SERIES_MIN_PERIODS`,
+    cycles of its fastest excitation keeps the last max(:data:`TRAIN_SERIES_MIN_PERIODS`,
     ceil(200 / cycles)) periods T, at least as many cycles as a pair's default 200 (all of
     them would be a file of hundreds of MB)."""
     partial = integ.capabilities.lanes or integ.capabilities.tangents

@@ -117,7 +117,8 @@ def add_integrator_args(p: argparse.ArgumentParser, periods_default=None,
                         "period of a pair, the common period of a train's excitations)")
     p.add_argument("--transient", type=nonnegative_int, default=transient_default,
                    help=f"periods T discarded first (default {d['transient']}; for a train "
-                        f"as many cycles of its fastest mesh, ceil({d['transient']} / c) with c "
+                        f"as many cycles of its fastest excitation, ceil({d['transient']} / c) "
+                        "with c "
                         "its cycles in T)")
     p.add_argument("--method", choices=integrators.names(), default=None,
                    help=method_help(d, integrators.names()))
