@@ -239,8 +239,8 @@ def test_continue_command_writes_branch_bifurcations_and_figure(tmp_path, capsys
         assert (out / "sweep.nc").exists()
     else:
         head = (out / "branch.csv").read_text().splitlines()[0].split(",")
-        assert head[:10] == ["branch", "period", "omega", "omega", "speed_rpm", "y_max",
-                             "y_min", "y_rms", "stable", "kind"]
+        assert head[:9] == ["branch", "period", "omega", "speed_rpm", "y_max", "y_min",
+                            "y_rms", "stable", "kind"]
         assert "mu1_abs" in head and (out / "sweep.csv").exists()
     # bad input: one line, exit 2, nothing written
     bad = tmp_path / "bad"

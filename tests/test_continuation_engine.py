@@ -191,6 +191,45 @@ def test_branch_save_and_to_xarray_round_trip(tmp_path):
         br.save(tmp_path, fmt="xls")
 
 
+def test_branch_and_sweep_csv_write_each_column_once(tmp_path):
+    """Over omega the parameter's values are the omega column (no second column named omega);
+    over a config key they keep a column of their own, named after the key, before omega."""
+    from geardyn.continuation.output import write_branches_csv, write_sweep_csv
+    from geardyn.continuation.sweeps import SweepResult
+    m = _model(SDOF)
+    br = continue_orbit(m, omega=(0.9, 1.0), max_param_step=0.1)
+    write_branches_csv([br], tmp_path / "w.csv")
+    head, rows = _read_csv(tmp_path / "w.csv")
+    assert len(head) == len(set(head)) and all(len(r) == len(head) for r in rows)
+    assert head[:9] == ["branch", "period", "omega", "speed_rpm", "y_max", "y_min", "y_rms",
+                        "stable", "kind"]
+    assert np.allclose([float(r[2]) for r in rows], br.values, rtol=1e-11, atol=0)
+    assert np.allclose([float(r[head.index("y")]) for r in rows], br.states[:, 8],
+                       rtol=1e-11, atol=1e-15)
+    kb = continue_orbit(m, param=("ea", 0.1, 0.12), at_omega=0.95, max_param_step=0.5)
+    write_branches_csv([kb], tmp_path / "k.csv")
+    head, rows = _read_csv(tmp_path / "k.csv")
+    assert head[:4] == ["branch", "period", "ea", "omega"] and len(head) == len(set(head))
+    assert np.allclose([float(r[2]) for r in rows], kb.values, rtol=1e-11, atol=0)
+    assert {float(r[3]) for r in rows} == {0.95}
+    # an up/down sweep's CSV: the same rule
+    values = np.array([0.9, 1.0])
+    stats = np.array([[1.0, 2.0], [3.0, 4.0]])
+    for par, omega in (("omega", values), ("ea", np.full(2, 0.95))):
+        sw = SweepResult(parameter=par, unit="-", values=values, omega=omega, y_max=stats,
+                         y_min=-stats, y_rms=stats / 2, period=np.ones((2, 2), int),
+                         final=np.zeros((2, 2, 10)), poincare=np.zeros((2, 2, 1, 10)),
+                         options={}, wall_time_s=0.0)
+        write_sweep_csv(sw, tmp_path / "s.csv")
+        head, rows = _read_csv(tmp_path / "s.csv")
+        lead = ["direction", "omega"] if par == "omega" else ["direction", "ea", "omega"]
+        assert head == lead + ["y_max", "y_min", "y_rms", "period"]
+        assert [r[0] for r in rows] == ["up", "up", "down", "down"]
+        assert [float(r[head.index("omega")]) for r in rows] == list(omega) + list(omega[::-1])
+        assert [float(r[1]) for r in rows] == [0.9, 1.0, 1.0, 0.9]
+        assert [float(r[head.index("y_max")]) for r in rows] == [1.0, 2.0, 4.0, 3.0]
+
+
 def test_periodic_orbit_save_round_trip(tmp_path):
     import xarray as xr
     m = _model(SDOF)

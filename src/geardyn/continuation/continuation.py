@@ -487,9 +487,10 @@ class BranchSet(SavedResult):
         return names
 
     def write_csv(self, folder) -> list[str]:
-        """branch.csv (one row per point of every branch: branch, period, the parameter,
-        omega, speed_rpm, y_max, y_min, y_rms, stable, kind, mu{k}_re/_im/_abs, the states) and,
-        with a sweep, sweep.csv, in ``folder``. Returns the names written."""
+        """branch.csv (one row per point of every branch: branch, period, the parameter (over
+        omega: none of its own), omega, speed_rpm, y_max, y_min, y_rms, stable, kind,
+        mu{k}_re/_im/_abs, the states) and, with a sweep, sweep.csv, in ``folder``. Returns the
+        names written."""
         from pathlib import Path
 
         from .output import write_sweep_csv

@@ -148,23 +148,37 @@ def branches_to_xarray(branches):
     return ds
 
 
+def _own_value_column(parameter: str, fixed) -> bool:
+    """Whether a CSV gets a column of the parameter's values of its own, named after it: not
+    where a column of the same name follows anyway (``omega``: the values are that column's)."""
+    return parameter not in fixed
+
+
 def write_branches_csv(branches, path) -> None:
-    """CSV: one row per branch point: branch, period, value, omega, speed_rpm, y_max, y_min,
+    """CSV: one row per branch point: branch, period, the parameter (named after it; none of its
+    own for ``omega``, whose values are the omega column), omega, speed_rpm, y_max, y_min,
     y_rms, stable, kind, then mu{k}_re, mu{k}_im, mu{k}_abs (k = 1..n) and the n states."""
     b0 = branches[0]
     names = list(b0.model.system.state_names)
+    own = _own_value_column(b0.parameter, CSV_FIXED)
     header = list(CSV_FIXED)
-    header[2] = b0.parameter
+    if own:
+        header[2] = b0.parameter
+    else:
+        del header[2]
     header += [f"mu{k}_{c}" for k in range(1, len(names) + 1) for c in ("re", "im", "abs")]
     header += names
     lines = [",".join(header)]
     for b in branches:
         for i in range(len(b)):
             lam = b.multipliers[i]
-            row = [str(b.branch_id), str(b.period), f"{b.values[i]:.12g}", f"{b.omega[i]:.12g}",
-                   "" if np.isnan(b.speed_rpm[i]) else f"{b.speed_rpm[i]:.12g}",
-                   f"{b.y_max[i]:.12g}", f"{b.y_min[i]:.12g}", f"{b.y_rms[i]:.12g}",
-                   str(int(b.stable[i])), str(b.kind[i])]
+            row = [str(b.branch_id), str(b.period)]
+            if own:
+                row.append(f"{b.values[i]:.12g}")
+            row += [f"{b.omega[i]:.12g}",
+                    "" if np.isnan(b.speed_rpm[i]) else f"{b.speed_rpm[i]:.12g}",
+                    f"{b.y_max[i]:.12g}", f"{b.y_min[i]:.12g}", f"{b.y_rms[i]:.12g}",
+                    str(int(b.stable[i])), str(b.kind[i])]
             row += [f"{v:.12g}" for z in lam for v in (z.real, z.imag, abs(z))]
             row += [f"{v:.12g}" for v in b.states[i]]
             lines.append(",".join(row))
@@ -173,12 +187,15 @@ def write_branches_csv(branches, path) -> None:
 
 
 def write_sweep_csv(sweep, path) -> None:
-    """CSV of an up/down sweep: direction, value, omega, y_max, y_min, y_rms, period."""
-    lines = [f"direction,{sweep.parameter},omega,y_max,y_min,y_rms,period"]
+    """CSV of an up/down sweep: direction, the parameter (named after it; none of its own for
+    ``omega``, whose values are the omega column), omega, y_max, y_min, y_rms, period."""
+    own = _own_value_column(sweep.parameter, ("omega", "y_max", "y_min", "y_rms", "period"))
+    lines = [f"direction,{sweep.parameter + ',' if own else ''}omega,y_max,y_min,y_rms,period"]
     inc = np.argsort(sweep.values, kind="stable")  # rows in the order each direction ran
     for d, name in enumerate(("up", "down")):
         for i in (inc if d == 0 else inc[::-1]):
-            lines.append(f"{name},{sweep.values[i]:.12g},{sweep.omega[i]:.12g},"
+            value = f"{sweep.values[i]:.12g}," if own else ""
+            lines.append(f"{name},{value}{sweep.omega[i]:.12g},"
                          f"{sweep.y_max[d, i]:.12g},{sweep.y_min[d, i]:.12g},"
                          f"{sweep.y_rms[d, i]:.12g},{sweep.period[d, i]}")
     with open(path, "w") as f:
