@@ -208,7 +208,12 @@ def test_cli_flags_are_the_library_call(jump_basins, tmp_path, capsys):
                  *(str(v) for v in JUMP_RANGE), "--grid", "12", "--periods", "100",
                  "--transient", "200", "--method", "rk4", "--workers", "1", "--format",
                  "netcdf", "--out", str(out)]) == 0
-    assert "2 attractor(s) over 12 x 12 starts in (y, y_dot)" in capsys.readouterr().out
+    text = capsys.readouterr().out
+    assert "2 attractor(s) over 12 x 12 starts in (y, y_dot)" in text
+    # a pair's attractor lines: its one amplitude, no mesh named
+    for a in jump_basins.found:
+        assert (f"  {a['id']}: {a['classification']}: {a['fraction']:.1%} of the starts, "
+                f"y {a['y_min']:.4g} .. {a['y_max']:.4g} b, {a['impact_regime']}\n") in text
     assert sorted(p.name for p in out.iterdir()) == ["attractors.json", "basins.nc",
                                                      "basins.png"]
     ds = xr.open_dataset(out / "basins.nc")
@@ -251,7 +256,8 @@ def test_train_planes_are_named_after_the_meshes(tmp_path, capsys):
     out = tmp_path / "t"
     assert main(["basins", cfg, "--speed", "1500", "--plane", "y_m2,y_dot_m2", "--grid", "3",
                  "--periods", "10", "--transient", "10", "--out", str(out)]) == 0
-    assert "in (y_m2, y_dot_m2)" in capsys.readouterr().out
+    text = capsys.readouterr().out
+    assert "in (y_m2, y_dot_m2)" in text
     ds = xr.open_dataset(out / "basins.nc")
     assert ds["attractor"].dims == ("start_y_dot_m2", "start_y_m2")
     i = list(system.state_names).index("y_m2")
@@ -268,6 +274,11 @@ def test_train_planes_are_named_after_the_meshes(tmp_path, capsys):
     assert att[0]["classification"] == r.classification == "period-1"
     for mm, want in zip(att[0]["meshes"], r.summary["meshes"]):
         assert mm["y_max"] == pytest.approx(want["y_max"], abs=1e-4)
+    # the printed amplitudes are each mesh's, named (not the first mesh's alone, unnamed)
+    line = next(ln for ln in text.splitlines() if ln.startswith("  0: "))
+    assert line.endswith("of the starts, " + "; ".join(
+        f"mesh {mm['mesh']}: y {mm['y_min']:.4g} .. {mm['y_max']:.4g} b, {mm['impact_regime']}"
+        for mm in att[0]["meshes"]))
     capsys.readouterr()
     assert main(["basins", cfg, "--speed", "1500", "--plane", "y,y_dot", "--out",
                  str(tmp_path / "bad")]) == 2

@@ -393,10 +393,18 @@ class Basins:
         M, N = self.labels.shape
         out = [f"{self.model.name} at {where}: {len(self.found)} attractor(s) over {N} x {M} "
                f"starts in ({self.plane[0]}, {self.plane[1]})"]
+        def amplitude(d):
+            return f"y {d['y_min']:.4g} .. {d['y_max']:.4g} b, {d['impact_regime']}"
+
         for a in self.attractors:
             ident = "diverged" if a["id"] < 0 else f"{a['id']}: {a['classification']}"
-            amp = "" if a["id"] < 0 else (f", y {a['y_min']:.4g} .. {a['y_max']:.4g} b, "
-                                          f"{a['impact_regime']}")
+            if a["id"] < 0:
+                amp = ""
+            elif "meshes" in a:      # a train: each mesh's amplitude, named
+                amp = ", " + "; ".join(f"mesh {mm['mesh']}: {amplitude(mm)}"
+                                       for mm in a["meshes"])
+            else:
+                amp = ", " + amplitude(a)
             out.append(f"  {ident}: {a['fraction']:.1%} of the starts{amp}")
         return out
 
