@@ -6,6 +6,7 @@ heavy idlers, and natural frequencies by hand."""
 from __future__ import annotations
 
 import csv
+import json
 import math
 
 import numpy as np
@@ -432,6 +433,47 @@ def test_modes_energy_shares_and_campbell(tmp_path):
     assert main(["modes", "examples/two_stage.toml", "--speed", "1500", "--out",
                  str(tmp_path / "m")]) == 0
     assert (tmp_path / "m" / "modes.json").exists() and (tmp_path / "m" / "campbell.png").exists()
+
+
+def test_modes_of_an_idler_train_list_each_crossing_once(tmp_path, capsys):
+    """Both meshes of a simple (idler) train pass z_pinion teeth per pinion revolution: one
+    excitation frequency per harmonic, so one crossing per mode and harmonic, naming both meshes
+    (and a torque order at the same frequency); modes.json keeps one resonance per order."""
+    from geardyn.modes import modes
+    cfg = dict(_idler_cfg(), train=dict(_idler_cfg()["train"], torque_harmonics=[[23, 1.0, 0.0]]))
+    res = modes(geardyn.load(cfg), speed=(0.0, 25000.0))
+    f = res.frequency_hz
+    assert [(o["name"], o["cycles_per_rev"]) for o in res.rays] == [
+        ("1 x meshes m1, m2, torque order 23", 23.0), ("2 x meshes m1, m2", 46.0),
+        ("3 x meshes m1, m2", 69.0)]
+    want = sorted((60 * f[i] / c, i + 1) for i in range(f.size) for c in (23, 46, 69)
+                  if 60 * f[i] / c <= 25000.0)
+    assert [(pytest.approx(c["speed_rpm"], rel=1e-9), c["mode"]) for c in res.crossings] == want
+    # each crossing is the resonances (one per order) at its mode and speed
+    for c in res.crossings:
+        same = [r["order"] for r in res.resonances if r["mode"] == c["mode"]
+                and math.isclose(r["speed_rpm"], c["speed_rpm"], rel_tol=1e-9)]
+        assert sorted(same) == sorted(c["orders"]) and len(same) >= 2
+    assert len(res.resonances) == sum(len(c["orders"]) for c in res.crossings)
+    ax = res.plot()
+    assert len([ln for ln in ax.lines if ln.get_marker() == "o"]) == len(want)
+    assert [ln.get_label() for ln in ax.lines if ln.get_linestyle() == "--"] == \
+        [o["name"] for o in res.rays]
+    # the command prints each crossing once; modes.json keeps its per-order resonances
+    out = tmp_path / "m"
+    assert main(["modes", "examples/idler_train.toml", "--out", str(out)]) == 0
+    lines = [ln for ln in capsys.readouterr().out.splitlines() if " rpm  mode " in ln]
+    rep = json.loads((out / "modes.json").read_text())
+    assert set(rep) >= {"orders", "resonances", "speed_range_rpm"}
+    keys = {(round(r["speed_rpm"], 6), r["mode"]) for r in rep["resonances"]}
+    assert len(lines) == len(keys) == len(rep["resonances"]) // 2
+    assert all(ln.split("  (")[0].endswith(" x meshes m1, m2") for ln in lines)
+    assert len({ln.split("  (")[0] for ln in lines}) == len(lines)
+    # a two-stage train's orders are all distinct: a ray and a crossing each
+    two = modes(geardyn.load("examples/two_stage.toml"), speed=(0.0, 3000.0))
+    assert [o["name"] for o in two.rays] == [o["name"] for o in two.orders]
+    assert [(c["mode"], c["order"]) for c in two.crossings] == \
+        [(r["mode"], r["order"]) for r in two.resonances]
 
 
 # ---- periods, sweeps ----------------------------------------------------------------------------

@@ -48,8 +48,15 @@ class Modes:
     orders : list of dict
         The excitation orders: ``name``, ``cycles_per_rev`` (cycles per input revolution).
     resonances : list of dict
-        Crossings in the speed range: ``mode``, ``order``, ``speed_rpm``, ``frequency_hz``.
+        Crossings in the speed range, one per order: ``mode``, ``order``, ``speed_rpm``,
+        ``frequency_hz`` (two meshes at the same order give two entries at one speed).
     speed_range : (lo, hi) [rpm] or None
+    rays : list of dict
+        The distinct excitation frequencies: ``name`` (every order at it, e.g. ``1 x meshes
+        m1, m2``), ``cycles_per_rev``, ``orders`` (their names in :attr:`orders`).
+    crossings : list of dict
+        The resonances once per mode and ray: ``mode``, ``order`` (the ray's name), ``orders``,
+        ``speed_rpm``, ``frequency_hz``; what is printed and marked.
     """
 
     model: object
@@ -62,6 +69,8 @@ class Modes:
     resonances: list = field(default_factory=list)
     speed_range: tuple | None = None
     operating_speed_rpm: float | None = None
+    rays: list = field(default_factory=list)
+    crossings: list = field(default_factory=list)
 
     def to_dict(self) -> dict:
         """What ``modes.json`` holds."""
@@ -120,22 +129,60 @@ def _element_names(system) -> list[tuple[str, int]]:
     return out
 
 
-def excitation_orders(model) -> list[dict]:
-    """Each mesh's tooth-passing order (and its harmonics up to :data:`MESH_HARMONICS`) and each
-    torque order, in cycles per revolution of the input body."""
+def _orders(model) -> list[tuple]:
+    """(name, cycles per input revolution, mesh harmonic h or None, mesh name or None) of each
+    excitation order."""
     out = []
     if model.is_train:
         ratios = model.train.mesh_frequency_ratios()
         for m, r in zip(model.train.meshes, ratios):
             for h in range(1, MESH_HARMONICS + 1):
-                out.append({"name": f"{h} x mesh {m.name}", "cycles_per_rev": float(h * r)})
+                out.append((f"{h} x mesh {m.name}", float(h * r), h, m.name))
         for order, _, _ in model.train.torque_harmonics:
-            out.append({"name": f"torque order {order:g}", "cycles_per_rev": float(order)})
+            out.append((f"torque order {order:g}", float(order), None, None))
     elif model.physical is not None:
         z1 = model.physical.z1
         for h in range(1, MESH_HARMONICS + 1):
-            out.append({"name": f"{h} x mesh", "cycles_per_rev": float(h * z1)})
+            out.append((f"{h} x mesh", float(h * z1), None, None))
     return out
+
+
+def excitation_orders(model) -> list[dict]:
+    """Each mesh's tooth-passing order (and its harmonics up to :data:`MESH_HARMONICS`) and each
+    torque order, in cycles per revolution of the input body."""
+    return [{"name": name, "cycles_per_rev": c} for name, c, _, _ in _orders(model)]
+
+
+def excitation_rays(model) -> list[dict]:
+    """The distinct excitation frequencies: the orders at the same cycles per input revolution
+    (to 1e-9, e.g. both meshes of an idler train, one tooth-passing frequency) as one ray,
+    ``name`` naming them all (``3 x meshes m1, m2``), with ``cycles_per_rev`` and ``orders``
+    (their names), in the order of :func:`excitation_orders`' first order of each."""
+    groups = []
+    for entry in _orders(model):
+        for g in groups:
+            if math.isclose(g[0][1], entry[1], rel_tol=1e-9, abs_tol=0.0):
+                g.append(entry)
+                break
+        else:
+            groups.append([entry])
+    rays = []
+    for g in groups:
+        parts, meshes = [], {}
+        for name, _, h, mesh in g:
+            if h is None:
+                parts.append(name)
+            elif h in meshes:
+                meshes[h].append(mesh)
+            else:
+                meshes[h] = [mesh]
+                parts.append(h)             # placeholder, named below
+        name = ", ".join(
+            p if isinstance(p, str) else
+            (f"{p} x mesh {meshes[p][0]}" if len(meshes[p]) == 1 else
+             f"{p} x meshes {', '.join(meshes[p])}") for p in parts)
+        rays.append({"name": name, "cycles_per_rev": g[0][1], "orders": [e[0] for e in g]})
+    return rays
 
 
 def modes(model, speed=None) -> Modes:
@@ -157,10 +204,11 @@ def modes(model, speed=None) -> Modes:
     total[total == 0] = 1.0
     shares = {name: parts[:, i] / total for name, i in _element_names(sysm)}
     freq = None
-    orders, res, rng = [], [], None
+    orders, res, rng, rays, crossings = [], [], None, [], []
     if model.is_physical:
         freq = w * sysm.omega_n / (2 * math.pi)
         orders = excitation_orders(model)
+        rays = excitation_rays(model)
         operating = None
         if speed is None:
             hi = 1.2 * 60.0 * float(freq.max()) / orders[0]["cycles_per_rev"]
@@ -184,10 +232,17 @@ def modes(model, speed=None) -> Modes:
                 if rng[0] <= n <= rng[1]:
                     res.append({"mode": i + 1, "order": o["name"], "speed_rpm": float(n),
                                 "frequency_hz": float(f)})
+            for ray in rays:
+                n = 60.0 * f / ray["cycles_per_rev"]
+                if rng[0] <= n <= rng[1]:
+                    crossings.append({"mode": i + 1, "order": ray["name"],
+                                      "orders": list(ray["orders"]), "speed_rpm": float(n),
+                                      "frequency_hz": float(f)})
         res.sort(key=lambda r: r["speed_rpm"])
+        crossings.sort(key=lambda r: r["speed_rpm"])
     out = Modes(model=model, w_over_wn=w, frequency_hz=freq, shapes=shapes,
                 labels=[m["label"] for m in nm], energy_shares=shares, orders=orders,
-                resonances=res, speed_range=rng)
+                resonances=res, speed_range=rng, rays=rays, crossings=crossings)
     if model.is_physical:
         out.operating_speed_rpm = operating
     return out

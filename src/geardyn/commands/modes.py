@@ -45,13 +45,13 @@ def run(args) -> int:
         top = max(res.energy_shares.items(), key=lambda kv: kv[1][i])
         print(f"  {i + 1:3d}  w/wn {res.w_over_wn[i]:8.4f} {f}  energy mostly in {top[0]} "
               f"({100 * top[1][i]:.0f} %)")
-    if res.resonances:
+    if res.crossings:             # once per mode and excitation frequency, all orders named
         print(f"resonance speeds in {res.speed_range[0]:g}..{res.speed_range[1]:g} rpm:")
-        for r in res.resonances[:20]:
+        for r in res.crossings[:20]:
             print(f"  {r['speed_rpm']:10.1f} rpm  mode {r['mode']} x {r['order']}  "
                   f"({r['frequency_hz']:.1f} Hz)")
-        if len(res.resonances) > 20:
-            print(f"  ... {len(res.resonances) - 20} more in modes.json")
+        if len(res.crossings) > 20:
+            print(f"  ... {len(res.crossings) - 20} more in modes.json")
     for path in paths:
         print(f"wrote {path}", file=sys.stderr)
     return 0
