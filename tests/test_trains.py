@@ -476,6 +476,37 @@ def test_modes_of_an_idler_train_list_each_crossing_once(tmp_path, capsys):
         [(r["mode"], r["order"]) for r in two.resonances]
 
 
+def test_modes_refuses_a_speed_without_rpm_and_names_the_mesh_sensibly(tmp_path, capsys):
+    """A nondimensional pair has no rpm: --speed is refused (one line, exit 2, nothing written),
+    not ignored; the energy labels read 'the mesh' for a pair, 'mesh m1' for a train's."""
+    from geardyn.modes import modes
+    nondim = "examples/nondimensional.toml"
+    out = tmp_path / "m"
+    assert main(["modes", nondim, "--speed", "1000", "--out", str(out)]) == 2
+    cap = capsys.readouterr()
+    assert cap.err.startswith("geardyn: error: --speed 1000: a Campbell diagram needs speeds "
+                              "in rpm") and cap.err.count("\n") == 1
+    assert "[physical], [geometry] or [train]" in cap.err and nondim in cap.err
+    assert cap.out == "" and not out.exists()
+    with pytest.raises(ConfigError, match=r"speed 1000\.0: a Campbell diagram"):
+        modes(geardyn.load(nondim), speed=1000.0)
+    # the element holding most of each mode's energy, in words
+    for cfg, mesh in ((nondim, "the mesh"), ("examples/physical.toml", "the mesh"),
+                      ("examples/idler_train.toml", None)):
+        res = modes(geardyn.load(cfg))
+        assert main(["modes", cfg, "--out", str(tmp_path / "ok")]) == 0
+        lines = [ln for ln in capsys.readouterr().out.splitlines() if "energy mostly in" in ln]
+        assert len(lines) == len(res.w_over_wn) and not any("mesh mesh" in ln for ln in lines)
+        for i, ln in enumerate(lines):
+            top = max(res.energy_shares, key=lambda k: res.energy_shares[k][i])
+            words = top if not top.startswith("mesh ") or mesh is None else mesh
+            assert ln.endswith(f"energy mostly in {words} "
+                               f"({100 * res.energy_shares[top][i]:.0f} %)")
+        # a mode of each mesh (the stiff mesh spring's highest modes): named as such
+        for words in ([mesh] if mesh else ["mesh m1", "mesh m2"]):
+            assert any(f"in {words} (" in ln for ln in lines)
+
+
 # ---- periods, sweeps ----------------------------------------------------------------------------
 def test_the_common_period_of_a_two_stage_gearbox():
     m = geardyn.load("examples/two_stage.toml")

@@ -45,6 +45,8 @@ class Modes:
         Each mode's label (its two largest displacement shares).
     energy_shares : dict
         Element name -> (n,) array: its share of each mode's strain energy [-].
+    element_labels : dict
+        Element name -> how it reads in a sentence (:meth:`element_label`).
     orders : list of dict
         The excitation orders: ``name``, ``cycles_per_rev`` (cycles per input revolution).
     resonances : list of dict
@@ -71,6 +73,12 @@ class Modes:
     operating_speed_rpm: float | None = None
     rays: list = field(default_factory=list)
     crossings: list = field(default_factory=list)
+    element_labels: dict = field(default_factory=dict)
+
+    def element_label(self, name: str) -> str:
+        """How an element of :attr:`energy_shares` reads in a sentence: ``the mesh`` for a
+        pair's one mesh (its key is ``mesh mesh``), ``mesh m1``, ``shaft s``, ``support x1``."""
+        return self.element_labels.get(name, name)
 
     def to_dict(self) -> dict:
         """What ``modes.json`` holds."""
@@ -127,6 +135,13 @@ def _element_names(system) -> list[tuple[str, int]]:
         else:
             out.append((f"support {system.dof_names[i]}", i))
     return out
+
+
+def _element_labels(model, names) -> dict:
+    """Element name -> its phrase: a pair's one mesh (named ``mesh``) is ``the mesh``; a train's
+    meshes, the shafts and supports read as their names."""
+    return {n: ("the mesh" if n.startswith("mesh ") and not model.is_train else n)
+            for n in names}
 
 
 def _orders(model) -> list[tuple]:
@@ -189,11 +204,16 @@ def modes(model, speed=None) -> Modes:
     """Natural modes, energy shares and, for a physical case, the Campbell diagram over the
     input speed range ``speed = (lo, hi)`` [rpm], or from 0 to twice an operating speed
     ``speed`` [rpm] (marked in the diagram); default: 0 to 1.2 times the speed at which the
-    reference mesh frequency reaches the highest natural frequency."""
+    reference mesh frequency reaches the highest natural frequency. A nondimensional case has
+    no speeds (its modes are in w/wn only): a ``speed`` there raises :class:`ConfigError`."""
     from .model.config import load
     from .model.params import Model
     if not isinstance(model, Model):
         model = load(model)
+    if speed is not None and not model.is_physical:
+        raise ConfigError(f"case '{model.name}': speed {speed!r}: a Campbell diagram needs speeds "
+                          "in rpm, given by a [physical], [geometry] or [train] config; this one "
+                          "is nondimensional (its modes are in w/wn)")
     sysm = model.system
     nm = natural_modes(sysm)
     w = np.array([m["w_over_wn"] for m in nm])
@@ -242,7 +262,8 @@ def modes(model, speed=None) -> Modes:
         crossings.sort(key=lambda r: r["speed_rpm"])
     out = Modes(model=model, w_over_wn=w, frequency_hz=freq, shapes=shapes,
                 labels=[m["label"] for m in nm], energy_shares=shares, orders=orders,
-                resonances=res, speed_range=rng, rays=rays, crossings=crossings)
+                resonances=res, speed_range=rng, rays=rays, crossings=crossings,
+                element_labels=_element_labels(model, shares))
     if model.is_physical:
         out.operating_speed_rpm = operating
     return out

@@ -21,7 +21,8 @@ def register(sub) -> None:
     p.add_argument("--speed", type=positive_float, nargs="+", metavar="RPM", default=None,
                    help="an operating speed [rpm] (marked; the diagram spans 0 to twice it) or "
                         "a range LO HI [rpm] (default: up to 1.2 times the speed at which the "
-                        "first mesh reaches the highest natural frequency)")
+                        "first mesh reaches the highest natural frequency); physical "
+                        "configs ([physical], [geometry], [train]) only")
     p.add_argument("--out", default="out/modes", help="output folder (default out/modes)")
     p.set_defaults(func=run)
 
@@ -32,6 +33,11 @@ def run(args) -> int:
     from ..modes import modes
     model = load(args.config)
     speed = None
+    if args.speed is not None and not model.is_physical:
+        raise ConfigError(f"--speed {' '.join(f'{v:g}' for v in args.speed)}: a Campbell diagram "
+                          "needs speeds in rpm, given by a [physical], [geometry] or [train] "
+                          f"config; '{args.config}' is nondimensional (its modes are in w/wn: "
+                          "leave --speed out)")
     if args.speed is not None:
         if len(args.speed) > 2:
             raise ConfigError(f"--speed takes one operating speed or a range LO HI, got "
@@ -43,8 +49,8 @@ def run(args) -> int:
     for i, lab in enumerate(res.labels):
         f = f"{res.frequency_hz[i]:10.1f} Hz" if res.frequency_hz is not None else ""
         top = max(res.energy_shares.items(), key=lambda kv: kv[1][i])
-        print(f"  {i + 1:3d}  w/wn {res.w_over_wn[i]:8.4f} {f}  energy mostly in {top[0]} "
-              f"({100 * top[1][i]:.0f} %)")
+        print(f"  {i + 1:3d}  w/wn {res.w_over_wn[i]:8.4f} {f}  energy mostly in "
+              f"{res.element_label(top[0])} ({100 * top[1][i]:.0f} %)")
     if res.crossings:             # once per mode and excitation frequency, all orders named
         print(f"resonance speeds in {res.speed_range[0]:g}..{res.speed_range[1]:g} rpm:")
         for r in res.crossings[:20]:
