@@ -255,6 +255,40 @@ def test_cli_sweep_and_study(tmp_path, capsys):
     assert [s["b"] for s in summ] == [20e-6, 125e-6]
 
 
+@pytest.mark.filterwarnings("ignore:the transient")
+def test_study_values_are_printed_and_drawn_with_the_keys_units(tmp_path, capsys):
+    """A study's values of b [m] read '20 um', '125 um' in its printed lines, the phase
+    portraits' panel titles and the study figures' titles and legends; the data keep the
+    values in SI."""
+    from geardyn.plots.common import value_texts
+    from geardyn.plots.sweep import plot_bifurcation, plot_frequency_response, \
+        plot_phase_portraits
+    from geardyn.sweep import phase_portraits
+    assert value_texts([2e-5, 125e-6], "m") == ["20 um", "125 um"]
+    assert value_texts([0.5e-3, 1.5e-3], "m") == ["0.5 mm", "1.5 mm"]
+    assert value_texts([0.2, 0.5], "m") == ["200 mm", "500 mm"]
+    assert value_texts([0.2, 2.0], "m") == ["0.2 m", "2 m"]     # one unit for the set
+    assert value_texts([3.0], "m") == ["3 m"]
+    assert value_texts([6e7], "N/m") == ["6e+07 N/m"] and value_texts([0.2], "-") == ["0.2"]
+    out = tmp_path / "p"
+    assert main(["study", "paper", "--vary", "b", "20e-6", "125e-6", "--speed", "3600",
+                 "--phase-portraits", "--periods", "20", "--transient", "10", "--out",
+                 str(out)]) == 0
+    summ = json.loads((out / "phase_portraits.json").read_text())
+    assert [s["b"] for s in summ] == [20e-6, 125e-6]
+    lines = capsys.readouterr().out.splitlines()
+    assert lines == [f"b = {t}: {s['classification']}" for t, s in zip(("20 um", "125 um"), summ)]
+    resps = phase_portraits("paper", vary="b", values=[20e-6, 125e-6], speed=3600.0,
+                            periods=20, transient=10)
+    titles = [ax.get_title() for ax in plot_phase_portraits(resps, "b", [20e-6, 125e-6]).axes]
+    assert [t.split(":")[0] for t in titles] == ["b = 20 um", "b = 125 um"]
+    ds = geardyn.study("paper", vary="b", values=[20e-6, 125e-6], speed=(3000, 3600, 2),
+                       periods=10, transient=10, samples=5)
+    assert [ax.get_title() for ax in plot_bifurcation(ds).axes] == ["b = 20 um", "b = 125 um"]
+    legend = [t.get_text() for t in plot_frequency_response(ds).axes[0].get_legend().texts]
+    assert legend == ["b = 20 um", "b = 125 um"]
+
+
 def test_memory_flat_in_periods():
     """Time histories are reduced as they are computed: the Python-side peak does not grow with
     the number of periods (RK4 sweep, no Lyapunov trace)."""

@@ -46,6 +46,7 @@ def _vary(args):
 
 def run(args) -> int:
     from .. import load
+    from ..plots.common import value_texts
     from ..sweep import phase_portraits, save, study
     from ..sweep.dataset import check_quantity
     model = load(args.config)
@@ -65,8 +66,8 @@ def run(args) -> int:
     ds = with_progress(f"study {model.name} ({name})", args.out,
                        lambda bar: study(model, vary=name, values=values, progress=bar, **kw))
     paths = save(ds, args.out, fmt=args.format, quantity=args.quantity)
-    for i, val in enumerate(values):
-        print(f"{name} = {val:g}:", end=" ")
+    for i, val in enumerate(value_texts(values, ds["variant"].attrs.get("units"))):
+        print(f"{name} = {val}:", end=" ")
         print_summary(ds.isel(variant=i), [])
     for p in paths:
         print(f"wrote {p}", file=sys.stderr)
@@ -75,6 +76,8 @@ def run(args) -> int:
 
 def _portraits(args, model, name, values, opt, v, phase_portraits):
     from ..io import dumps, staged_outputs
+    from ..model.operating_point import param_units
+    from ..plots.common import value_texts
     from ..plots.sweep import plot_phase_portraits
     if len(v) != 1:
         raise ConfigError(f"--phase-portraits takes one --{opt} value (the operating point), "
@@ -87,12 +90,13 @@ def _portraits(args, model, name, values, opt, v, phase_portraits):
         "classification", "period", "omega", "speed_rpm", "y_rms", "y_ptp",
         "contact_loss_fraction", "lyapunov", "zero_one_K", "zero_one_K_note")}}
         for val, r in zip(values, resps)]
+    unit = param_units(model, name)
     with staged_outputs(args.out) as stage:
-        fig = plot_phase_portraits(resps, name, values)
+        fig = plot_phase_portraits(resps, name, values, unit=unit)
         fig.savefig(stage / "phase_portraits.png", dpi=120)
         (stage / "phase_portraits.json").write_text(dumps(summary))
-    for s in summary:
-        print(f"{name} = {s[name]:g}: {s['classification']}")
+    for s, text in zip(summary, value_texts(values, unit)):
+        print(f"{name} = {text}: {s['classification']}")
     for f in ("phase_portraits.png", "phase_portraits.json"):
         print(f"wrote {args.out}/{f}", file=sys.stderr)
     return 0

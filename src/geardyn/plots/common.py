@@ -1,4 +1,5 @@
-"""Helpers of every figure: a new Figure, exact secondary axes, titles that fit the figure."""
+"""Helpers of every figure: a new Figure, exact secondary axes, titles that fit the figure,
+values with their units."""
 
 from __future__ import annotations
 
@@ -42,3 +43,24 @@ def fit_title(text: str, fig, fontsize: float = 11) -> str:
     chars = max(20, int(width_pt / (0.62 * fontsize)))
     return "\n".join(textwrap.fill(line, chars, break_long_words=False) or line
                      for line in text.split("\n"))
+
+
+def display_unit(values, unit) -> tuple[float, str]:
+    """(factor, unit) in which to show ``values`` given in ``unit``: lengths [m] below 1 mm in um,
+    below 1 m in mm (the largest |value| decides, one unit for them all); anything else as
+    given, ``""`` for a dimensionless quantity (``-``, ``1``)."""
+    unit = "" if unit in (None, "-", "1") else str(unit)
+    if unit == "m":
+        top = max((abs(float(v)) for v in values), default=0.0)
+        if 0 < top < 1e-3:
+            return 1e6, "um"
+        if 0 < top < 1:
+            return 1e3, "mm"
+    return 1.0, unit
+
+
+def value_texts(values, unit) -> list[str]:
+    """Each of ``values`` [``unit``] as text with its unit (:func:`display_unit`): 2e-05 and
+    0.000125 m read ``20 um`` and ``125 um``; a dimensionless value is the number alone."""
+    factor, shown = display_unit(values, unit)
+    return [f"{float(v) * factor:.6g}" + (f" {shown}" if shown else "") for v in values]

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .common import new_figure
+from .common import new_figure, value_texts
 
 STYLE = {"independent": {"color": "k", "marker": ".", "ls": "-"},
          "up": {"color": "C0", "marker": ".", "ls": "-"},
@@ -21,6 +21,11 @@ def axis_label(ds) -> str:
         body = _train_input(ds)
         return f"input speed ({body}) [rpm]" if body else "driving-gear speed n1 [rpm]"
     return f"{name} [{units}]" if units and units not in ("-", "1") else name
+
+
+def _variant_texts(ds) -> list[str]:
+    """A study's values of its varied key, each with the key's unit (``20 um``)."""
+    return value_texts(ds["variant"].values, ds["variant"].attrs.get("units"))
 
 
 def _train_input(ds) -> str | None:
@@ -52,7 +57,7 @@ def plot_bifurcation(ds, fig=None, ax=None):
         for i, ax_ in enumerate(axs):
             sub = ds.isel(variant=i)
             plot_bifurcation(sub, fig=fig, ax=ax_)
-            ax_.set_title(f"{vname} = {ds['variant'].values[i]:g}", fontsize=10)
+            ax_.set_title(f"{vname} = {_variant_texts(ds)[i]}", fontsize=10)
             if i < len(axs) - 1:
                 ax_.set_xlabel("")  # the panels share x: one label, under the last
         return fig
@@ -119,11 +124,11 @@ def plot_frequency_response(ds, fig=None, quantity: str | None = None):
     x = ds["value"].values
     if "variant" in ds.dims:
         vname = ds["variant"].attrs.get("name", "variant")
-        for i, v in enumerate(ds["variant"].values):
+        for i, v in enumerate(_variant_texts(ds)):
             sub = ds.isel(variant=i)
             for di, d in enumerate(sub["direction"].values):
                 ls = STYLE.get(str(d), STYLE["independent"])["ls"]
-                lab = f"{vname} = {v:g}" + (f" ({d})" if sub.sizes["direction"] > 1 else "")
+                lab = f"{vname} = {v}" + (f" ({d})" if sub.sizes["direction"] > 1 else "")
                 ax1.plot(x, sub["y_rms"].values[di], ls=ls, color=f"C{i}", lw=1.2, label=lab)
                 ax2.plot(x, sub["y_ptp"].values[di], ls=ls, color=f"C{i}", lw=1.2)
     elif _meshes(ds):  # a train: a curve per mesh (and direction)
@@ -157,7 +162,7 @@ def _plot_quantity(ds, q: str, fig=None):
     x = ds["value"].values
     var = ds[q]
     meshes = list(ds["mesh"].values) if "mesh" in var.dims else [None]
-    variants = list(ds["variant"].values) if "variant" in ds.dims else [None]
+    variants = _variant_texts(ds) if "variant" in ds.dims else [None]
     vname = ds["variant"].attrs.get("name", "variant") if "variant" in ds.dims else None
     c = 0
     for vi, v in enumerate(variants):
@@ -166,7 +171,7 @@ def _plot_quantity(ds, q: str, fig=None):
             sm = sub.sel(mesh=mesh) if mesh is not None else sub
             for di, d in enumerate(ds["direction"].values):
                 st = STYLE.get(str(d), STYLE["independent"])
-                parts = ([f"{vname} = {v:g}"] if v is not None else []) + \
+                parts = ([f"{vname} = {v}"] if v is not None else []) + \
                     ([f"mesh {mesh}"] if mesh is not None else []) + \
                     ([str(d)] if ds.sizes["direction"] > 1 or (v is None and mesh is None)
                      else [])
@@ -203,15 +208,22 @@ def plot_dynamic_factor_of_sweep(ds, fig=None):
     return fig
 
 
-def plot_phase_portraits(responses, name: str, values, fig=None, last_periods: int = 50):
+def plot_phase_portraits(responses, name: str, values, fig=None, last_periods: int = 50,
+                         unit: str | None = None):
     """One phase portrait (y, y') per value (the seed paper's Fig. 9, one per backlash), with the
-    Poincare samples. ``responses``: :class:`geardyn.Response` objects. Returns the Figure."""
+    Poincare samples; each panel titled with its value and unit (``unit``: that of the config
+    key ``name``, by default the case's). ``responses``: :class:`geardyn.Response` objects.
+    Returns the Figure."""
+    if unit is None:
+        from ..model.operating_point import param_units
+        unit = param_units(responses[0].model, name)
+    texts = value_texts(values, unit)
     n = len(responses)
     ncol = min(n, 3)
     nrow = -(-n // ncol)
     fig = new_figure(fig, figsize=(4.2 * ncol, 3.8 * nrow))
     axs = np.atleast_1d(fig.subplots(nrow, ncol, squeeze=False)).ravel()
-    for ax, r, v in zip(axs, responses, values):
+    for ax, r, v in zip(axs, responses, texts):
         M = r.samples_per_period
         k = min(last_periods, r.periods) * M + 1
         ax.plot(r.y[-k:], r.y_dot[-k:], lw=0.5, color="C2")
@@ -220,7 +232,7 @@ def plot_phase_portraits(responses, name: str, values, fig=None, last_periods: i
             ax.axvline(b, color="0.6", lw=0.6, ls=":")
         K = r.diagnostics.get("zero_one_K")
         ks = f", K = {K:.2f}" if K is not None and np.isfinite(K) else ""
-        ax.set_title(f"{name} = {v:g}: {r.classification}{ks}", fontsize=9)
+        ax.set_title(f"{name} = {v}: {r.classification}{ks}", fontsize=9)
         ax.set_xlabel("y / b")
         ax.set_ylabel("dy/dt_bar")
     for ax in axs[n:]:
