@@ -61,6 +61,35 @@ def test_params_text_prints_the_critical_speeds_and_distinct_modes(capsys):
         assert f"{n1:.1f}" in out
 
 
+@pytest.mark.parametrize("config, n", [(str(EXAMPLES / "nondimensional.toml"), 10),
+                                       (str(EXAMPLES / "idler_train.toml"), 8)])
+def test_state_vector_flags_say_one_value_per_state_and_params_lists_them(config, n, tmp_path,
+                                                                          capsys):
+    """--guess / --initial take one value per state: 10 for a pair, a train's own count, whose
+    states `geardyn params` lists in the order the flags take (the count the flags check)."""
+    from geardyn.cli import build_parser
+    sub = next(a for a in build_parser()._actions if a.dest == "command").choices
+    for command, flag in (("orbit", "--guess"), ("continue", "--guess"),
+                          ("simulate", "--initial")):
+        helptext = next(a.help for a in sub[command]._actions if flag in a.option_strings)
+        assert "10 comma-separated" not in helptext and "geardyn params" in helptext
+        assert "one comma-separated value per state" in helptext or "one per state" in helptext
+    assert "v1,...,v10" not in (EXAMPLES.parent / "README.md").read_text()
+    assert main(["params", config]) == 0
+    line = next(ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("states ("))
+    names = line.split(": ", 1)[1].split(", ")
+    assert line.startswith(f"states ({n}, ") and names == list(geardyn.load(config).system.state_names)
+    assert main(["params", config, "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["states"] == names
+    # one value short: the refusal counts and names the same states, before any integration
+    guess = ",".join(["0.1"] * (n - 1))
+    assert main(["orbit", config, "--omega", "0.5", "--guess", guess,
+                 "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert f"needs {n} values ({', '.join(names)}), got {n - 1}" in err
+    assert not (tmp_path / "o").exists()
+
+
 # ---- command-line messages ---------------------------------------------------------
 @pytest.mark.parametrize("argv", [["simulate", "paper", "--omega", "x"], ["simulate"],
                                   ["sweep", "paper", "--bogus"], ["simulat"], []])

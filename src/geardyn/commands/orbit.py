@@ -9,15 +9,20 @@ from .common import (add_operating_point_args, nonnegative_int, operating_point,
                      positive_float, positive_int, state_vector)
 
 
+#: what --guess takes besides its keywords, in its help and errors
+STATE_VALUES = ("one comma-separated value per state [b] (10 for a pair: x1,x1',y1,y1',x2,x2',"
+                "y2,y2',y,y'; a train's states: `geardyn params`)")
+
+
 def guess_arg(text: str):
-    """``transient``, ``linear``, ``equilibrium`` or 10 comma-separated state values."""
+    """``transient``, ``linear``, ``equilibrium`` or one comma-separated value per state (their
+    number is checked against the case's states)."""
     from ..continuation.shooting import GUESS_KINDS
     if text in GUESS_KINDS:
         return text
     if "," not in text:
         raise argparse.ArgumentTypeError(
-            f"expected one of {', '.join(GUESS_KINDS)} or 10 comma-separated values "
-            f"x1,x1',y1,y1',x2,x2',y2,y2',y,y', got '{text}'")
+            f"expected one of {', '.join(GUESS_KINDS)} or {STATE_VALUES}, got '{text}'")
     return state_vector(text)
 
 
@@ -26,8 +31,8 @@ def add_shooting_args(p: argparse.ArgumentParser) -> None:
                    help="n: look for a fixed point of the period-n stroboscopic map (default 1)")
     p.add_argument("--guess", type=guess_arg, default=None,
                    help="start of Newton: 'transient' (default: integrate --transient periods "
-                        "first), 'linear' (analytic linear steady state), 'equilibrium', or 10 "
-                        "comma-separated state values [b]")
+                        "first), 'linear' (analytic linear steady state), 'equilibrium', or "
+                        + STATE_VALUES)
     p.add_argument("--transient", type=nonnegative_int, default=None,
                    help="mesh periods integrated for --guess transient (default 200)")
     p.add_argument("--rtol", type=positive_float, default=None,

@@ -27,7 +27,8 @@ def params_report(model) -> dict:
         return train_report(model)
     nd = model.nondim
     out = {"case": model.name, "source": model.source,
-           "nondimensional": nd.as_dict(derived=True)}
+           "nondimensional": nd.as_dict(derived=True),
+           "states": list(model.system.state_names)}
     # the report's keys as before (the mode shapes are not part of it)
     modes = [{k: v for k, v in m.items() if k != "shape"} for m in natural_modes(nd)]
     freqs = [m["w_over_wn"] for m in modes]
@@ -73,7 +74,7 @@ def train_report(model) -> dict:
            "omega_n": s.omega_n, "omega_n_unit": "rad/s",
            "omega_n_note": f"wn = sqrt(km/m) of the reference mesh '{s.meshes[0].name}'",
            "speed_ratios": {k: {"value": float(v), "exact": str(v)} for k, v in ratios.items()},
-           "meshes": [], "shafts": []}
+           "states": list(s.state_names), "meshes": [], "shafts": []}
     for i, (m, law) in enumerate(zip(tr.meshes, s.meshes)):
         out["meshes"].append({
             "name": m.name, "driving": m.driving, "driven": m.driven,
@@ -114,11 +115,18 @@ def _print_train(rep) -> None:
     T = rep["period_T"]
     print(f"common period T = {T['exact']} input revolutions ("
           + ", ".join(f"{k} {v}" for k, v in T["mesh_cycles"].items()) + " mesh cycles)")
+    _print_states(rep)
     print("natural modes in contact at mean stiffness (undamped, no friction):")
     for md in rep["natural_frequencies"]:
         crit = ", ".join(f"{k} {v:.1f}" for k, v in md["critical_input_speed_rpm"].items())
         print(f"  {md['mode']:3d}  w/wn {md['w_over_wn']:.4f}  {md['label']}  critical input "
               f"speed [rpm]: {crit}")
+
+
+def _print_states(rep) -> None:
+    """The state vector's names in order: what --initial and --guess take, one value each."""
+    print(f"states ({len(rep['states'])}, the values of --initial and --guess in this order): "
+          + ", ".join(rep["states"]))
 
 
 def iso_dynamic_factor_block(model) -> dict | None:
@@ -156,6 +164,7 @@ def run(args) -> int:
         else:
             print(f"  {k:22s} {v}")
     phys = model.physical is not None
+    _print_states(rep)
     print("natural modes in contact at mean stiffness (undamped, no friction):")
     print("  mode    w/wn" + ("  critical n1 [rpm]" if phys else "")
           + "  largest displacement shares")

@@ -19,8 +19,8 @@ def register(sub) -> None:
     add_integrator_args(p)
     p.add_argument("--initial", type=state_vector, default=None,
                    help="initial state: comma-separated values, one per state (a pair's 10: "
-                        "x1,x1',y1,y1',x2,x2',y2,y2',y,y'; units of b; default: static "
-                        "equilibrium)")
+                        "x1,x1',y1,y1',x2,x2',y2,y2',y,y'; a train's states: `geardyn params`; "
+                        "units of b; default: static equilibrium)")
     p.add_argument("--mesh", default=None, metavar="NAME",
                    help="a train's mesh to draw in response.png (default: a row per mesh)")
     p.add_argument("--samples-per-period", type=positive_int, default=None,
