@@ -644,6 +644,23 @@ def test_params_of_a_train(capsys):
     assert "common period T = 67/21 input revolutions" in capsys.readouterr().out
 
 
+def test_one_input_revolution_is_singular(tmp_path, capsys):
+    """The idler train's once-per-revolution torque makes T one input revolution (60/3000 s at
+    3000 rpm): simulate and params say '1 input revolution'; the two-stage train's 67/21 stay
+    plural."""
+    from geardyn.cli import main
+    cfg = "examples/idler_train.toml"
+    assert main(["simulate", cfg, "--speed", "3000", "--periods", "2", "--transient", "2",
+                 "--no-lyapunov", "--out", str(tmp_path / "s")]) == 0
+    out = capsys.readouterr().out
+    assert f"periods of T = {60 / 3000:.4g} s = 1 input revolution;" in out
+    assert main(["params", cfg]) == 0
+    assert "common period T = 1 input revolution (m1 23, m2 23 mesh cycles)" in \
+        capsys.readouterr().out
+    assert main(["params", "examples/two_stage.toml"]) == 0
+    assert "common period T = 67/21 input revolutions (" in capsys.readouterr().out
+
+
 def test_too_few_steps_for_a_slow_train_names_the_speed_and_the_steps_needed(tmp_path):
     """At a low input speed the mesh period is long against the stiffest mode: the refusal
     names the lowest speed of the sweep in rpm, its w_bar, and a step count that the check

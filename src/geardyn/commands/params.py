@@ -113,7 +113,7 @@ def _print_train(rep) -> None:
     for sh in rep["shafts"]:
         print(f"  shaft {sh['name']}: static torque {sh['static_torque']['value']:.6g} N m")
     T = rep["period_T"]
-    print(f"common period T = {T['exact']} input revolutions ("
+    print(f"common period T = {T['exact']} input revolution{'' if T['exact'] == '1' else 's'} ("
           + ", ".join(f"{k} {v}" for k, v in T["mesh_cycles"].items()) + " mesh cycles)")
     _print_states(rep)
     print("natural modes in contact at mean stiffness (undamped, no friction):")

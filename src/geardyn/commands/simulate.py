@@ -62,8 +62,9 @@ def run(args) -> int:
         where += f" ({resp.speed_rpm:.6g} rpm)"
     if model.is_train:
         T = s["period_T"]
+        revs = f"{T['input_revolutions']:.4g}"
         print(f"{model.name}: {where}: {resp.classification} (periods of T = {T['seconds']:.4g} s "
-              f"= {T['input_revolutions']:.4g} input revolutions; {resp.method}, "
+              f"= {revs} input revolution{'' if revs == '1' else 's'}; {resp.method}, "
               f"{resp.wall_time_s:.2f} s)")
         for row in s["meshes"]:  # the force range is on the engineering line
             print(f"  mesh {row['name']}: y rms {row['y_rms']:.4g} b, peak-to-peak "
