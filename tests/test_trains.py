@@ -6,6 +6,7 @@ heavy idlers, and natural frequencies by hand."""
 from __future__ import annotations
 
 import csv
+import json
 import math
 
 import numpy as np
@@ -434,6 +435,78 @@ def test_modes_energy_shares_and_campbell(tmp_path):
     assert (tmp_path / "m" / "modes.json").exists() and (tmp_path / "m" / "campbell.png").exists()
 
 
+def test_modes_of_an_idler_train_list_each_crossing_once(tmp_path, capsys):
+    """Both meshes of a simple (idler) train pass z_pinion teeth per pinion revolution: one
+    excitation frequency per harmonic, so one crossing per mode and harmonic, naming both meshes
+    (and a torque order at the same frequency); modes.json keeps one resonance per order."""
+    from geardyn.modes import modes
+    cfg = dict(_idler_cfg(), train=dict(_idler_cfg()["train"], torque_harmonics=[[23, 1.0, 0.0]]))
+    res = modes(geardyn.load(cfg), speed=(0.0, 25000.0))
+    f = res.frequency_hz
+    assert [(o["name"], o["cycles_per_rev"]) for o in res.rays] == [
+        ("1 x meshes m1, m2, torque order 23", 23.0), ("2 x meshes m1, m2", 46.0),
+        ("3 x meshes m1, m2", 69.0)]
+    want = sorted((60 * f[i] / c, i + 1) for i in range(f.size) for c in (23, 46, 69)
+                  if 60 * f[i] / c <= 25000.0)
+    assert [(pytest.approx(c["speed_rpm"], rel=1e-9), c["mode"]) for c in res.crossings] == want
+    # each crossing is the resonances (one per order) at its mode and speed
+    for c in res.crossings:
+        same = [r["order"] for r in res.resonances if r["mode"] == c["mode"]
+                and math.isclose(r["speed_rpm"], c["speed_rpm"], rel_tol=1e-9)]
+        assert sorted(same) == sorted(c["orders"]) and len(same) >= 2
+    assert len(res.resonances) == sum(len(c["orders"]) for c in res.crossings)
+    ax = res.plot()
+    assert len([ln for ln in ax.lines if ln.get_marker() == "o"]) == len(want)
+    assert [ln.get_label() for ln in ax.lines if ln.get_linestyle() == "--"] == \
+        [o["name"] for o in res.rays]
+    # the command prints each crossing once; modes.json keeps its per-order resonances
+    out = tmp_path / "m"
+    assert main(["modes", "examples/idler_train.toml", "--out", str(out)]) == 0
+    lines = [ln for ln in capsys.readouterr().out.splitlines() if " rpm  mode " in ln]
+    rep = json.loads((out / "modes.json").read_text())
+    assert set(rep) >= {"orders", "resonances", "speed_range_rpm"}
+    keys = {(round(r["speed_rpm"], 6), r["mode"]) for r in rep["resonances"]}
+    assert len(lines) == len(keys) == len(rep["resonances"]) // 2
+    assert all(ln.split("  (")[0].endswith(" x meshes m1, m2") for ln in lines)
+    assert len({ln.split("  (")[0] for ln in lines}) == len(lines)
+    # a two-stage train's orders are all distinct: a ray and a crossing each
+    two = modes(geardyn.load("examples/two_stage.toml"), speed=(0.0, 3000.0))
+    assert [o["name"] for o in two.rays] == [o["name"] for o in two.orders]
+    assert [(c["mode"], c["order"]) for c in two.crossings] == \
+        [(r["mode"], r["order"]) for r in two.resonances]
+
+
+def test_modes_refuses_a_speed_without_rpm_and_names_the_mesh_sensibly(tmp_path, capsys):
+    """A nondimensional pair has no rpm: --speed is refused (one line, exit 2, nothing written),
+    not ignored; the energy labels read 'the mesh' for a pair, 'mesh m1' for a train's."""
+    from geardyn.modes import modes
+    nondim = "examples/nondimensional.toml"
+    out = tmp_path / "m"
+    assert main(["modes", nondim, "--speed", "1000", "--out", str(out)]) == 2
+    cap = capsys.readouterr()
+    assert cap.err.startswith("geardyn: error: --speed 1000: a Campbell diagram needs speeds "
+                              "in rpm") and cap.err.count("\n") == 1
+    assert "[physical], [geometry] or [train]" in cap.err and nondim in cap.err
+    assert cap.out == "" and not out.exists()
+    with pytest.raises(ConfigError, match=r"speed 1000\.0: a Campbell diagram"):
+        modes(geardyn.load(nondim), speed=1000.0)
+    # the element holding most of each mode's energy, in words
+    for cfg, mesh in ((nondim, "the mesh"), ("examples/physical.toml", "the mesh"),
+                      ("examples/idler_train.toml", None)):
+        res = modes(geardyn.load(cfg))
+        assert main(["modes", cfg, "--out", str(tmp_path / "ok")]) == 0
+        lines = [ln for ln in capsys.readouterr().out.splitlines() if "energy mostly in" in ln]
+        assert len(lines) == len(res.w_over_wn) and not any("mesh mesh" in ln for ln in lines)
+        for i, ln in enumerate(lines):
+            top = max(res.energy_shares, key=lambda k: res.energy_shares[k][i])
+            words = top if not top.startswith("mesh ") or mesh is None else mesh
+            assert ln.endswith(f"energy mostly in {words} "
+                               f"({100 * res.energy_shares[top][i]:.0f} %)")
+        # a mode of each mesh (the stiff mesh spring's highest modes): named as such
+        for words in ([mesh] if mesh else ["mesh m1", "mesh m2"]):
+            assert any(f"in {words} (" in ln for ln in lines)
+
+
 # ---- periods, sweeps ----------------------------------------------------------------------------
 def test_the_common_period_of_a_two_stage_gearbox():
     m = geardyn.load("examples/two_stage.toml")
@@ -569,6 +642,23 @@ def test_params_of_a_train(capsys):
     assert rep["period_T"]["mesh_cycles"] == {"stage1": 67, "stage2": 23}
     assert main(["params", "examples/two_stage.toml"]) == 0
     assert "common period T = 67/21 input revolutions" in capsys.readouterr().out
+
+
+def test_one_input_revolution_is_singular(tmp_path, capsys):
+    """The idler train's once-per-revolution torque makes T one input revolution (60/3000 s at
+    3000 rpm): simulate and params say '1 input revolution'; the two-stage train's 67/21 stay
+    plural."""
+    from geardyn.cli import main
+    cfg = "examples/idler_train.toml"
+    assert main(["simulate", cfg, "--speed", "3000", "--periods", "2", "--transient", "2",
+                 "--no-lyapunov", "--out", str(tmp_path / "s")]) == 0
+    out = capsys.readouterr().out
+    assert f"periods of T = {60 / 3000:.4g} s = 1 input revolution;" in out
+    assert main(["params", cfg]) == 0
+    assert "common period T = 1 input revolution (m1 23, m2 23 mesh cycles)" in \
+        capsys.readouterr().out
+    assert main(["params", "examples/two_stage.toml"]) == 0
+    assert "common period T = 67/21 input revolutions (" in capsys.readouterr().out
 
 
 def test_too_few_steps_for_a_slow_train_names_the_speed_and_the_steps_needed(tmp_path):

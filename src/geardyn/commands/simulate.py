@@ -19,8 +19,8 @@ def register(sub) -> None:
     add_integrator_args(p)
     p.add_argument("--initial", type=state_vector, default=None,
                    help="initial state: comma-separated values, one per state (a pair's 10: "
-                        "x1,x1',y1,y1',x2,x2',y2,y2',y,y'; units of b; default: static "
-                        "equilibrium)")
+                        "x1,x1',y1,y1',x2,x2',y2,y2',y,y'; a train's states: `geardyn params`; "
+                        "units of b; default: static equilibrium)")
     p.add_argument("--mesh", default=None, metavar="NAME",
                    help="a train's mesh to draw in response.png (default: a row per mesh)")
     p.add_argument("--samples-per-period", type=positive_int, default=None,
@@ -62,8 +62,9 @@ def run(args) -> int:
         where += f" ({resp.speed_rpm:.6g} rpm)"
     if model.is_train:
         T = s["period_T"]
+        revs = f"{T['input_revolutions']:.4g}"
         print(f"{model.name}: {where}: {resp.classification} (periods of T = {T['seconds']:.4g} s "
-              f"= {T['input_revolutions']:.4g} input revolutions; {resp.method}, "
+              f"= {revs} input revolution{'' if revs == '1' else 's'}; {resp.method}, "
               f"{resp.wall_time_s:.2f} s)")
         for row in s["meshes"]:  # the force range is on the engineering line
             print(f"  mesh {row['name']}: y rms {row['y_rms']:.4g} b, peak-to-peak "
