@@ -197,7 +197,8 @@ def test_continue_param_without_operating_point_says_so(tmp_path, capsys):
                str(tmp_path / "c")])
     err = capsys.readouterr().err
     assert rc == 2 and err.count("\n") == 1
-    assert "needs the operating point" in err and "at_omega (w_bar)" in err and "not both" not in err
+    # the library's at_omega / at_speed read as the command's --omega / --speed
+    assert "needs the operating point" in err and "--omega (w_bar)" in err and "not both" not in err
 
 
 def test_continue_param_with_omega_runs_and_descending_sweep_uses_geardyn_sweep(tmp_path,
