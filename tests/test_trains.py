@@ -721,3 +721,26 @@ def test_base_radii_out_of_the_teeth_ratio_are_warned_about():
     with pytest.warns(UserWarning, match=r"\[\[mesh\]\] 'stage1': the base radii of 'pinion1' "
                                           r"and 'gear1'.*67/21: 0\.07869\d+ m for 'gear1'"):
         geardyn.load(cfg)
+
+
+def test_train_branch_carries_every_meshs_y(tmp_path):
+    """A continued branch of a train has each mesh's y_max, y_min, y_rms (branch.nc variables,
+    branch.csv columns after the states), the first mesh's equal to the pair-named ones, the
+    second mesh's equal to a simulation of the same (stable) orbit."""
+    from geardyn.continuation import continue_orbit
+    m = geardyn.load("examples/idler_train.toml")
+    br = continue_orbit(m, speed=(1500.0, 1505.0), max_param_step=0.5)
+    ds = br.to_xarray()
+    np.testing.assert_array_equal(ds["y_min_m1"].values, ds["y_min"].values)
+    assert ds["y_min_m2"].attrs["mesh"] == "m2" and br.stable[-1]
+    r = geardyn.simulate(m, speed=float(br.values[-1]), periods=10, transient=100,
+                         lyapunov=False)
+    s2 = next(row for row in r.summary["meshes"] if row["name"] == "m2")
+    for k in ("y_max", "y_min", "y_rms"):
+        assert float(ds[f"{k}_m2"].values[-1]) == pytest.approx(s2[k], abs=1e-6)
+    tmp_path.mkdir(exist_ok=True)
+    br.write_csv(tmp_path)
+    with open(tmp_path / "branch.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert float(rows[-1]["y_min_m2"]) == pytest.approx(float(ds["y_min_m2"].values[-1]),
+                                                        rel=1e-11)

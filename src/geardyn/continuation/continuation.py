@@ -276,7 +276,11 @@ class Branch:
     omega : (N,) w_bar at each point
     speed_rpm : (N,) driving-gear speed [rpm] (nan for a nondimensional case)
     states : (N, 10) states at the Poincare section [b]
-    y_max, y_min, y_rms : (N,) over the orbit's n mesh periods (dense-output samples)
+    y_max, y_min, y_rms : (N,) over the orbit's n mesh periods (dense-output samples); of the
+        first mesh for a train
+    mesh_y : dict or None
+        A train's every mesh: ``{mesh name: {"y_max": (N,), "y_min": (N,), "y_rms": (N,)}}``
+        (None for a pair), so that a second mesh's grazing is seen along the branch
     stable : (N,) bool
     multipliers : (N, 10) complex, largest modulus first
     kind : (N,) str, '' or the bifurcation kind of a located point
@@ -318,6 +322,7 @@ class Branch:
     branch_id: int = 0
     parent: dict | None = None
     minimal_period: int | None = None
+    mesh_y: dict | None = None
     _par: Parameter | None = field(default=None, repr=False)
     _points: list | None = field(default=None, repr=False)
 
@@ -693,6 +698,10 @@ def _build_branch(eng: Engine, model, pts, stop, wall, opts, branch_id=0, parent
         y_rms=np.array([s["y_rms"] for s in stats]),
         stable=np.array([res.stable(p) for p in pts], dtype=bool), multipliers=lam, kind=kinds,
         arclength=arc, bifurcations=bifs, stop_reason=stop, options=opts,
+        mesh_y=None if names is None else {
+            name: {k: np.array([float(p.data[0].mesh_stats[mi][k]) for p in pts])
+                   for k in ("y_max", "y_min", "y_rms")}
+            for mi, name in enumerate(names)},
         counters={"map_evaluations": res.evaluations,
                   "corrector_failures": eng.corrector_failures},
         wall_time_s=wall, branch_id=branch_id, parent=parent, _par=par, _points=pts)

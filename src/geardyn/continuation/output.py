@@ -138,6 +138,12 @@ def branches_to_xarray(branches):
                   {"units": "b (velocities d/dt_bar)", "long_name": "state at t_bar = 0 (mod T)"}),
         "arclength": (("point",), cat("arclength"), {"long_name": "arclength in (q, s)"}),
     }
+    for mesh in (b0.mesh_y or {}):  # a train: every mesh's y along the branches
+        for k, what in (("y_max", "max"), ("y_min", "min"), ("y_rms", "rms")):
+            data[f"{k}_{mesh}"] = (("point",), np.concatenate([b.mesh_y[mesh][k]
+                                                               for b in branches]),
+                                   {"units": "b", "mesh": mesh,
+                                    "long_name": f"{what} of y over the orbit, mesh {mesh}"})
     p = provenance(b0.model)
     attrs = {"geardyn_version": p["geardyn_version"], "case": p["case"], "source": p["source"],
              "parameter": b0.parameter, "parameter_unit": b0.unit,
@@ -157,7 +163,8 @@ def _own_value_column(parameter: str, fixed) -> bool:
 def write_branches_csv(branches, path) -> None:
     """CSV: one row per branch point: branch, period, the parameter (named after it; none of its
     own for ``omega``, whose values are the omega column), omega, speed_rpm, y_max, y_min,
-    y_rms, stable, kind, then mu{k}_re, mu{k}_im, mu{k}_abs (k = 1..n) and the n states."""
+    y_rms, stable, kind, then mu{k}_re, mu{k}_im, mu{k}_abs (k = 1..n), the n states and, for a
+    train, y_max_<mesh>, y_min_<mesh>, y_rms_<mesh> of every mesh."""
     b0 = branches[0]
     names = list(b0.model.system.state_names)
     own = _own_value_column(b0.parameter, CSV_FIXED)
@@ -168,6 +175,8 @@ def write_branches_csv(branches, path) -> None:
         del header[2]
     header += [f"mu{k}_{c}" for k in range(1, len(names) + 1) for c in ("re", "im", "abs")]
     header += names
+    meshes = list(b0.mesh_y or {})  # a train: every mesh's y, after the states
+    header += [f"{k}_{m}" for m in meshes for k in ("y_max", "y_min", "y_rms")]
     lines = [",".join(header)]
     for b in branches:
         for i in range(len(b)):
@@ -181,6 +190,8 @@ def write_branches_csv(branches, path) -> None:
                     str(int(b.stable[i])), str(b.kind[i])]
             row += [f"{v:.12g}" for z in lam for v in (z.real, z.imag, abs(z))]
             row += [f"{v:.12g}" for v in b.states[i]]
+            row += [f"{b.mesh_y[m][k][i]:.12g}" for m in meshes for k in ("y_max", "y_min",
+                                                                          "y_rms")]
             lines.append(",".join(row))
     with open(path, "w") as f:
         f.write("\n".join(lines) + "\n")
