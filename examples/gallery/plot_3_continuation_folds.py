@@ -6,8 +6,9 @@ The same softening resonance as in the sweep example, by pseudo-arclength contin
 period-1 orbit (shooting on the stroboscopic map, Floquet multipliers from the variational
 equations, docs/continuation.md). The branch turns at two folds, where a Floquet multiplier
 passes +1; the part between them is unstable (dashed), and it is the boundary between the basins
-of the two stable orbits. The brute-force up and down sweeps land on the stable parts and jump at
-the folds.
+of the two stable orbits. On the way up the teeth start to lose contact where y_min passes 1 (the
+grazing, a point of its own before the upper fold). The brute-force up and down sweeps land on
+the stable parts and jump at the folds.
 """
 
 import geardyn
@@ -18,7 +19,7 @@ model = geardyn.load("sdof.toml")
 branch = geardyn.continue_orbit(model, omega=(0.4, 1.0))
 print(f"{len(branch)} orbits, {branch.stop_reason}")
 for b in branch.bifurcations:
-    print(f"{b.kind} at w_bar = {b.value:.5f}, critical multiplier {b.critical:.6f}")
+    print(f"{b.kind} at w_bar = {b.value:.5f}: {b.describe()}")
 
 # %%
 # Three orbits at w_bar = 0.6: two stable, one unstable between them.
