@@ -59,7 +59,7 @@ def build_parser() -> argparse.ArgumentParser:
                 continue  # a command not built yet
             raise
         mod.register(sub)
-    for name, p in sub.choices.items():  # the command's own parser, for its errors' flags
+    for p in sub.choices.values():  # the command's own parser, for its errors' flags
         p.set_defaults(_parser=p)
     return parser
 

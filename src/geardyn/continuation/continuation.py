@@ -79,6 +79,20 @@ LOCATED_TOL = 1e-3
 #: the flanks a mesh's y_min grazes: contact loss begins where y_min passes +1 (the drive
 #: flank), back-flank contact where it passes -1
 FLANKS = (("drive", 1.0), ("back", -1.0))
+
+
+def _grazing_kind(mi: int, flank: str) -> str:
+    """The engine's kind of a grazing of mesh ``mi`` on ``flank`` (:func:`_grazing_of` reads
+    it back): one kind per mesh and flank, so that each is located on its own test."""
+    return f"grazing/{mi}/{flank}"
+
+
+def _grazing_of(kind: str) -> tuple[int, str] | None:
+    """(mesh index, flank) of a grazing kind, None for the other kinds."""
+    if not kind.startswith("grazing/"):
+        return None
+    _, mi, flank = kind.split("/")
+    return int(mi), flank
 #: branch switching: the amplitude of the first step along the critical eigenvector [b]
 DEFAULT_SWITCH_AMPLITUDE = 1e-2
 
@@ -582,9 +596,8 @@ class ShootingResidual(Residual):
     def describe(self, data) -> dict:
         ev = data[0]
         lam = floquet_multipliers(ev.monodromy)
-        y_min = [float(m["y_min"]) for m in ev.mesh_stats] if ev.mesh_stats else \
-            [float(ev.stats["y_min"])]
-        return {"multipliers": lam, "tests": bifurcation_tests(lam), "y_min": y_min}
+        return {"multipliers": lam, "tests": bifurcation_tests(lam),
+                "y_min": [float(m["y_min"]) for m in ev.mesh_stats]}
 
     def where(self, s: float) -> str:
         return f"{self.par.name} = {self.par.value(s):.8g}"
@@ -598,19 +611,20 @@ class ShootingResidual(Residual):
                 min(abs(fa["fold"]), abs(fb["fold"])) > 1e-8 and \
                 min(abs(a.tangent[-1]), abs(b.tangent[-1])) > 1e-7:
             kinds.append("branch-point")
-        # grazings: a mesh's y_min passes a flank (internal kind "grazing/<mesh>/<flank>")
+        # grazings: a mesh's y_min passes a flank
         for mi, (ya, yb) in enumerate(zip(a.info["y_min"], b.info["y_min"])):
             for flank, edge in FLANKS:
                 if (ya - edge) * (yb - edge) < 0:
-                    kinds.append(f"grazing/{mi}/{flank}")
+                    kinds.append(_grazing_kind(mi, flank))
         return kinds
 
     def test_value(self, p: Point, kind: str) -> float:
         if kind == "fold":
             return float(p.tangent[-1])
-        if kind.startswith("grazing/"):
-            _, mi, flank = kind.split("/")
-            return p.info["y_min"][int(mi)] - dict(FLANKS)[flank]
+        grazing = _grazing_of(kind)
+        if grazing is not None:
+            mi, flank = grazing
+            return p.info["y_min"][mi] - dict(FLANKS)[flank]
         tests = p.info["tests"]
         if kind == "period-doubling":
             return tests["period_doubling"]
@@ -665,20 +679,21 @@ def _build_branch(eng: Engine, model, pts, stop, wall, opts, branch_id=0, parent
     lam = np.array([p.info["multipliers"] for p in pts])
     du = np.diff(np.array([p.u for p in pts]), axis=0)
     arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(du, axis=1))]) if N else np.zeros(0)
-    kinds = np.array([p.kind.split("/")[0] for p in pts], dtype=object)
+    kinds = np.array(["grazing" if _grazing_of(p.kind) else p.kind for p in pts], dtype=object)
     names = [m.name for m in model.system.meshes] if model.is_train else None
+    # every mesh's y at every point (N, meshes): the first mesh's are the stats' own
+    mesh_y = {k: np.array([[float(m[k]) for m in p.data[0].mesh_stats] for p in pts])
+              for k in ("y_max", "y_min", "y_rms")}
     bifs = []
     for i, p in enumerate(pts):
         if p.kind:
             mult = p.info["multipliers"]
             kind, mesh, flank, crit = p.kind, None, None, None
             y_max, y_min = float(stats[i]["y_max"]), float(stats[i]["y_min"])
-            if kind.startswith("grazing/"):
-                kind, mi, flank = kind.split("/")
-                mi = int(mi)
-                ms = p.data[0].mesh_stats
-                if ms:
-                    y_max, y_min = float(ms[mi]["y_max"]), float(ms[mi]["y_min"])
+            grazing = _grazing_of(kind)
+            if grazing is not None:
+                (mi, flank), kind = grazing, "grazing"
+                y_max, y_min = float(mesh_y["y_max"][i, mi]), float(mesh_y["y_min"][i, mi])
                 mesh = None if names is None else names[mi]
             else:
                 crit = critical_multiplier(mult, "fold" if (
@@ -699,9 +714,7 @@ def _build_branch(eng: Engine, model, pts, stop, wall, opts, branch_id=0, parent
         stable=np.array([res.stable(p) for p in pts], dtype=bool), multipliers=lam, kind=kinds,
         arclength=arc, bifurcations=bifs, stop_reason=stop, options=opts,
         mesh_y=None if names is None else {
-            name: {k: np.array([float(p.data[0].mesh_stats[mi][k]) for p in pts])
-                   for k in ("y_max", "y_min", "y_rms")}
-            for mi, name in enumerate(names)},
+            name: {k: v[:, mi] for k, v in mesh_y.items()} for mi, name in enumerate(names)},
         counters={"map_evaluations": res.evaluations,
                   "corrector_failures": eng.corrector_failures},
         wall_time_s=wall, branch_id=branch_id, parent=parent, _par=par, _points=pts)
