@@ -118,8 +118,7 @@ def add_integrator_args(p: argparse.ArgumentParser, periods_default=None,
     p.add_argument("--transient", type=nonnegative_int, default=transient_default,
                    help=f"periods T discarded first (default {d['transient']}; for a train "
                         f"as many cycles of its fastest excitation, ceil({d['transient']} / c) "
-                        "with c "
-                        "its cycles in T)")
+                        "with c its cycles in T)")
     p.add_argument("--method", choices=integrators.names(), default=None,
                    help=method_help(d, integrators.names()))
     p.add_argument("--steps-per-period", type=positive_int, default=None,

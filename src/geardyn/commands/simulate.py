@@ -31,8 +31,8 @@ def register(sub) -> None:
                         "(the last N; default: all --periods up to 1 GiB of series, else the "
                         "last periods that fit; a train's last max(10, ceil(200 / c)) periods "
                         "T, c the cycles of its fastest excitation (mesh or torque order) in T; "
-                        "noted in summary.json); the "
-                        "statistics, Poincare map and Lyapunov exponent cover all --periods")
+                        "noted in summary.json); the statistics, Poincare map and Lyapunov "
+                        "exponent cover all --periods")
     p.add_argument("--lyapunov", action=argparse.BooleanOptionalAction, default=None,
                    help="compute the largest Lyapunov exponent (default: on, except for "
                         "--method scipy); --no-lyapunov skips it (about half the cost)")
