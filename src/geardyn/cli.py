@@ -52,12 +52,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for name in COMMAND_MODULES:
-        try:
-            mod = importlib.import_module(f"geardyn.commands.{name}")
-        except ModuleNotFoundError as e:
-            if e.name == f"geardyn.commands.{name}":
-                continue  # a command not built yet
-            raise
+        # a listed command that fails to import is an error, never a command silently missing
+        mod = importlib.import_module(f"geardyn.commands.{name}")
         mod.register(sub)
     for p in sub.choices.values():  # the command's own parser, for its errors' flags
         p.set_defaults(_parser=p)

@@ -12,9 +12,11 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import stat
 import sys
 import tempfile
 import threading
+import warnings
 from pathlib import Path
 
 from .codegen import generate
@@ -33,7 +35,29 @@ def kernel_dir() -> Path:
     return Path(base) / "geardyn" / "kernels"
 
 
+def _private_dir(d: Path) -> Path:
+    """``d`` created as a folder of this user's alone (mode 0700), or refused.
+
+    The kernels written here are imported, so a folder another user owns or may write to could
+    plant a module in this process: such a folder is refused, never used.
+    """
+    d.mkdir(mode=0o700, parents=True, exist_ok=True)
+    st = os.lstat(d)
+    if not stat.S_ISDIR(st.st_mode):
+        raise PermissionError(f"kernel folder {d} is not a folder (a link or a file)")
+    if hasattr(os, "getuid") and st.st_uid != os.getuid():
+        raise PermissionError(f"kernel folder {d} belongs to user id {st.st_uid}, not to this user "
+                              f"({os.getuid()}): refused, since its modules would be imported")
+    if st.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
+        raise PermissionError(f"kernel folder {d} is writable by its group or by others "
+                              f"(mode {stat.S_IMODE(st.st_mode):o}): refused, since its modules "
+                              "would be imported")
+    return d
+
+
 def _writable_dir() -> Path:
+    """The kernel folder: :func:`kernel_dir` where it can be written, else a private folder of
+    this user's under the temporary directory (checked by :func:`_private_dir`)."""
     d = kernel_dir()
     try:
         d.mkdir(parents=True, exist_ok=True)
@@ -41,9 +65,13 @@ def _writable_dir() -> Path:
             return d
     except OSError:
         pass
-    d = Path(tempfile.gettempdir()) / f"geardyn-kernels-{os.getuid() if hasattr(os, 'getuid') else 0}"
-    d.mkdir(parents=True, exist_ok=True)
-    return d
+    uid = os.getuid() if hasattr(os, "getuid") else 0
+    try:
+        return _private_dir(Path(tempfile.gettempdir()) / f"geardyn-kernels-{uid}")
+    except OSError as e:  # refused (another user's, or open to others): a fresh private one
+        fresh = Path(tempfile.mkdtemp(prefix="geardyn-kernels-"))
+        warnings.warn(f"{e}; compiling into {fresh} instead (not kept between runs)", stacklevel=2)
+        return fresh
 
 
 def _load(src: str, digest: str):
