@@ -49,6 +49,7 @@ from geardyn.model.geometry import (
     pair_from_table,
     transverse_contact_ratio,
 )
+from geardyn.model.config import model_with_param
 from geardyn.model.params import PhysicalParams
 
 PAPER = {"z1": 21, "z2": 67, "module": 2.5e-3, "face_width": 20e-3, "normal_load_per_width": 190e3,
@@ -436,7 +437,7 @@ def test_a_geometry_key_can_be_swept():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         m1 = geardyn.load({"geometry": dict(PAPER)})
-        m2 = m1.with_param("face_width", 30e-3)
+        m2 = model_with_param(m1, "face_width", 30e-3)
     assert m2.physical.km == pytest.approx(1.5 * m1.physical.km, rel=1e-9)
     assert m2.physical.m1 == pytest.approx(1.5 * m1.physical.m1, rel=1e-12)
 

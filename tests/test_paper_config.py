@@ -14,7 +14,7 @@ import xarray as xr
 import geardyn
 from geardyn import paper as P
 from geardyn.cli import main
-from geardyn.model.config import parameter_table
+from geardyn.model.config import model_with_param, parameter_table
 from geardyn.errors import ConfigError
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
@@ -24,18 +24,18 @@ GEOMETRY = EXAMPLES / "geometry.toml"
 def test_study_model_of_a_geometry_case_is_the_same_model_with_physical_keys():
     geo = geardyn.load(GEOMETRY)
     with pytest.raises(ConfigError, match="unknown key 'ka'"):
-        geo.with_param("ka", 0.0)              # no stiffness-fluctuation key in [geometry]
+        model_with_param(geo, "ka", 0.0)              # no stiffness-fluctuation key in [geometry]
     m = P.study_model(geo)
     assert parameter_table(m) == "physical"
     assert m.nondim == geo.nondim and m.physical == geo.physical and m.name == geo.name
     km = geo.physical.km
     for r in P.STIFFNESS_RATIOS:
-        v = m.with_param("ka", r * km)
+        v = model_with_param(m, "ka", r * km)
         assert v.nondim.ka == pytest.approx(r)
         # only the first harmonic changes: the derived higher ones are kept
         assert v.nondim.stiffness_harmonics == geo.nondim.stiffness_harmonics
-    assert m.with_param("ea", 4 * geo.physical.b).nondim.ea == pytest.approx(4.0)
-    assert m.with_param("b", 127e-6).physical.b == 127e-6
+    assert model_with_param(m, "ea", 4 * geo.physical.b).nondim.ea == pytest.approx(4.0)
+    assert model_with_param(m, "b", 127e-6).physical.b == 127e-6
     # a physical case is used as it is
     paper = geardyn.load("paper")
     assert P.study_model(paper) is paper

@@ -96,6 +96,13 @@ def response_html(resp) -> str:
 
 
 # ---- sweeps and studies ---------------------------------------------------------------------------
+def _is_response(obj) -> bool:
+    """A :class:`geardyn.Response` (told by what it carries, so that this module need not import
+    the analysis that makes it: the Response's own views import this module)."""
+    return (callable(getattr(obj, "_repr_html_", None)) and hasattr(obj, "mesh_stats")
+            and hasattr(obj, "classification") and hasattr(obj, "poincare"))
+
+
 def _is_sweep(ds) -> bool:
     return hasattr(ds, "data_vars") and "poincare_y" in ds.data_vars and "value" in ds.dims
 
@@ -152,10 +159,9 @@ def view(result):
     """A rich notebook view of a result: a :class:`geardyn.Response` (itself), or a sweep or
     study Dataset of :func:`geardyn.sweep` / :func:`geardyn.study` (a :class:`SweepView`)."""
     from .errors import GeardynError
-    from .simulate import Response
-    if isinstance(result, Response):
-        return result
     if _is_sweep(result):
         return SweepView(result)
+    if _is_response(result):  # its own view (this module's response_html / response_png)
+        return result
     raise GeardynError(f"view() takes a geardyn.Response or a sweep Dataset, got "
                        f"{type(result).__name__}")

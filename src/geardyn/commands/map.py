@@ -67,7 +67,7 @@ def axis_kwargs(args) -> dict:
 
 def print_summary(ds, paths) -> None:
     n = ds.sizes["value"] * ds.sizes["param"]
-    from ..sweep.dataset import train_meshes
+    from ..sweep.schema import train_meshes
     # a train: every mesh's impact regimes (the pair-named variable is its reference mesh's)
     rows = ([(f"impact regimes of mesh {m}", f"impact_regime_{m}")
              for m in train_meshes(ds, "impact_regime")] or [("impact regimes", "impact_regime")])

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .continuation import Parameter
+from .parameter import Parameter
 
 DIRECTIONS = ("up", "down")
 

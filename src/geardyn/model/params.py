@@ -30,6 +30,7 @@ from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 from ..errors import ConfigError
+from .pair import pair_system
 
 Harmonic = tuple[int, float, float]
 
@@ -339,13 +340,17 @@ class NondimensionalParams:
         """A copy with some parameters changed (validated again)."""
         return replace(self, **changes)
 
+    @property
+    def system(self):
+        """These parameters as the pair's :class:`~geardyn.model.system.GearSystem`."""
+        return pair_system(self)
+
     def static_equilibrium(self):
         """State [x1, x1', y1, y1', x2, x2', y2, y2', y, y'] at rest under the mean load Fm.
 
         Mean stiffness (k55 = 1), no error, constant friction sign +1: the static equilibrium
         of the pair's assembled system (:meth:`GearSystem.static_equilibrium`, the one
         formulation of every system)."""
-        from .pair import pair_system
         return [float(v) for v in pair_system(self).static_equilibrium()]
 
 
@@ -684,7 +689,6 @@ class Model:
         """The assembled :class:`~geardyn.model.system.GearSystem` the analyses integrate."""
         if self.train is not None:
             return self.train.system()
-        from .pair import pair_system
         return pair_system(self.nondim, physical=self.physical, label=self.name)
 
     @property
@@ -716,7 +720,3 @@ class Model:
             return None if self.train.input is None else self.train.speed_rpm(omega)
         return None if self.physical is None else self.physical.speed_rpm(omega)
 
-    def with_param(self, name: str, value: float) -> Model:
-        """A copy with one numeric config key changed (physical keys on a physical case)."""
-        from .config import model_with_param
-        return model_with_param(self, name, value)

@@ -388,14 +388,12 @@ def inverse_dead_zone(fm: float, g: float) -> float:
 
 
 def as_system(obj) -> GearSystem:
-    """The :class:`GearSystem` of a system, a case (:class:`~geardyn.model.params.Model`) or the
-    pair's :class:`~geardyn.model.params.NondimensionalParams`."""
+    """The :class:`GearSystem` of a system, or of anything with one as its ``system``: a case
+    (:class:`~geardyn.model.params.Model`) or the pair's
+    :class:`~geardyn.model.params.NondimensionalParams`."""
     if isinstance(obj, GearSystem):
         return obj
     sysm = getattr(obj, "system", None)
     if isinstance(sysm, GearSystem):
         return sysm
-    if hasattr(obj, "k25") and hasattr(obj, "xi55"):
-        from .pair import pair_system
-        return pair_system(obj)
     raise TypeError(f"not a gear system, case or parameter set: {type(obj).__name__}")

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import ConfigError
-from ..model.config import load
+from ..model.config import load, model_with_param
 from ..model.params import Model
 from .eq14 import eq14_discrepancies, printed_eq14_at_points
 from .points import Progress, operating_points
@@ -85,7 +85,7 @@ def _check_case(model: Model | str) -> tuple[Model, Model]:
     for key, values in study_values(model).items():
         for v in values:
             try:
-                studied.with_param(key, v)
+                model_with_param(studied, key, v)
             except ConfigError as e:
                 raise ConfigError(f"case '{model.name}': the paper report's study of '{key}' "
                                   f"needs {key} = {v:g} {model.physical.UNITS[key]}: {e}") from None

@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..analysis.classify import impact_regime
+from ..model.config import model_with_param
 from ..model.params import Model
 from .points import driving_speed, regime, zero_one_k
 
@@ -95,7 +96,7 @@ def gap_study(model, *, periods, sweep_points, transient=500, progress=None):
     n1 = driving_speed(GAP_STUDY_PAPER_RPM, model)
     rows = []
     for i, b_um in enumerate(GAPS_UM):
-        m = model.with_param("b", b_um * 1e-6)
+        m = model_with_param(model, "b", b_um * 1e-6)
         resp = simulate(m, speed=n1, periods=periods, transient=transient, lyapunov=True)
         rows.append({"b_um": b_um, "response": resp, "regime": regime(resp),
                      "lyapunov_per_period": resp.lyapunov * resp.mesh_period,

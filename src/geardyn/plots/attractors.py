@@ -9,7 +9,8 @@ import numpy as np
 
 from .basins import attractor_colour
 from .common import new_figure
-from .sweep import _title, axis_label
+from .common import axis_label
+from .common import sweep_title as _title
 
 
 def _tracks(ds):

@@ -64,3 +64,32 @@ def value_texts(values, unit) -> list[str]:
     0.000125 m read ``20 um`` and ``125 um``; a dimensionless value is the number alone."""
     factor, shown = display_unit(values, unit)
     return [f"{float(v) * factor:.6g}" + (f" {shown}" if shown else "") for v in values]
+
+
+# ---- sweeps, studies and maps: what their axes say -------------------------------------------
+def axis_label(ds) -> str:
+    """The label of a sweep's swept value (``value``: w_bar, the input speed, a key)."""
+    a = ds["value"].attrs
+    name, units = a.get("name", "value"), a.get("units", "")
+    if name == "omega":
+        return "w_bar = w / wn"
+    if name == "speed_rpm":
+        body = train_input(ds)
+        return f"input speed ({body}) [rpm]" if body else "driving-gear speed n1 [rpm]"
+    return f"{name} [{units}]" if units and units not in ("-", "1") else name
+
+
+def train_input(ds) -> str | None:
+    """The input body of a train's sweep (whose speed ``speed_rpm`` is), None for a pair."""
+    import json
+    try:
+        train = json.loads(ds.attrs.get("config_json", "{}")).get("train")
+    except ValueError:
+        return None
+    return train.get("input") if isinstance(train, dict) else None
+
+
+def sweep_title(ds, extra=""):
+    """A sweep figure's title: the case, the method, the kept periods."""
+    return (f"{ds.attrs.get('case', '')}: {ds.attrs.get('method', '')} "
+            f"{ds.attrs.get('periods', '')} periods{extra}")

@@ -56,7 +56,7 @@ def regime_codes(ds) -> np.ndarray:
 def mesh_regimes(ds) -> list[str]:
     """The impact-regime variables of a train's meshes (``impact_regime_<mesh>``); empty for a
     pair."""
-    from ..sweep.dataset import train_meshes
+    from ..sweep.schema import train_meshes
     return [f"impact_regime_{m}" for m in train_meshes(ds, "impact_regime")]
 
 
@@ -78,7 +78,7 @@ def plot_regime_map(ds, quantity: str | None = None, fig=None, ax=None):
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch, Rectangle
 
-    from ..sweep.maps import default_quantity
+    from ..sweep.schema import default_quantity
     q = quantity or default_quantity(ds)
     if ax is None:
         fig = new_figure(fig, figsize=(8.5, 6.5))

@@ -5,22 +5,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from .common import new_figure, value_texts
+from .attractors import plot_bifurcation as plot_attractors_bifurcation
+from .attractors import plot_frequency_response as plot_attractors_response
+from .common import axis_label, new_figure, sweep_title as _title, value_texts  # noqa: F401
 
 STYLE = {"independent": {"color": "k", "marker": ".", "ls": "-"},
          "up": {"color": "C0", "marker": ".", "ls": "-"},
          "down": {"color": "C3", "marker": "x", "ls": "--"}}
-
-
-def axis_label(ds) -> str:
-    a = ds["value"].attrs
-    name, units = a.get("name", "value"), a.get("units", "")
-    if name == "omega":
-        return "w_bar = w / wn"
-    if name == "speed_rpm":
-        body = _train_input(ds)
-        return f"input speed ({body}) [rpm]" if body else "driving-gear speed n1 [rpm]"
-    return f"{name} [{units}]" if units and units not in ("-", "1") else name
 
 
 def _variant_texts(ds) -> list[str]:
@@ -28,28 +19,12 @@ def _variant_texts(ds) -> list[str]:
     return value_texts(ds["variant"].values, ds["variant"].attrs.get("units"))
 
 
-def _train_input(ds) -> str | None:
-    """The input body of a train's sweep (whose speed ``speed_rpm`` is), None for a pair."""
-    import json
-    try:
-        train = json.loads(ds.attrs.get("config_json", "{}")).get("train")
-    except ValueError:
-        return None
-    return train.get("input") if isinstance(train, dict) else None
-
-
-def _title(ds, extra=""):
-    return (f"{ds.attrs.get('case', '')}: {ds.attrs.get('method', '')} "
-            f"{ds.attrs.get('periods', '')} periods{extra}")
-
-
 def plot_bifurcation(ds, fig=None, ax=None):
     """Poincare samples of y against the swept value, the directions told apart (one panel per
     variant of a study, one per mesh of a train; a multi-start sweep: every attractor,
     :mod:`geardyn.plots.attractors`). Returns the Figure."""
     if "attractor" in ds.dims and "variant" not in ds.dims and ax is None:
-        from .attractors import plot_bifurcation as plot_attractors
-        return plot_attractors(ds, fig=fig)
+        return plot_attractors_bifurcation(ds, fig=fig)
     if "variant" in ds.dims:
         fig = new_figure(fig, figsize=(9, 2.6 * ds.sizes["variant"] + 1))
         axs = fig.subplots(ds.sizes["variant"], 1, sharex=True, squeeze=False)[:, 0]
@@ -83,7 +58,7 @@ def plot_bifurcation(ds, fig=None, ax=None):
 
 
 def _meshes(ds) -> list[str]:
-    from ..sweep.dataset import train_meshes
+    from ..sweep.schema import train_meshes
     return train_meshes(ds)
 
 
@@ -117,8 +92,7 @@ def plot_frequency_response(ds, fig=None, quantity: str | None = None):
     if quantity is not None and quantity not in ("y_rms", "y_ptp"):
         return _plot_quantity(ds, quantity, fig)
     if "attractor" in ds.dims and "variant" not in ds.dims:
-        from .attractors import plot_frequency_response as plot_attractors
-        return plot_attractors(ds, fig=fig)
+        return plot_attractors_response(ds, fig=fig)
     fig = new_figure(fig, figsize=(9, 6.5))
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     x = ds["value"].values

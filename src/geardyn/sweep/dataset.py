@@ -29,6 +29,7 @@ from ..analysis.periodicity import detect_period
 from ..analysis.zero_one import zero_one_many
 from ..errors import ConfigError
 from .engine import STAT_NAMES
+from .schema import train_meshes  # noqa: F401  (dataset.train_meshes: kept as a name here)
 
 PERIOD_DOC = ("period n of the Poincare sequence (y, y'); -1: none found (quasi-periodic, "
               "chaotic, non-periodic, or a failed point)")
@@ -185,14 +186,6 @@ def assemble(axis: dict, directions: list[str], settings: dict, results: dict, m
                                             f"{settings['periods']} kept periods, in time order"}),
     }
     return xr.Dataset(data, coords=coords, attrs=meta["attrs"])
-
-
-def train_meshes(ds, var: str = "poincare_y") -> list[str]:
-    """The meshes of a train's sweep, study or map that have variables of their own
-    (``<var>_<mesh>``); empty for a pair."""
-    if "mesh" not in ds.dims:
-        return []
-    return [str(m) for m in ds["mesh"].values if f"{var}_{m}" in ds]
 
 
 REGIME_DOC = ("no-impact (teeth never separate) | single-sided (separate, no back-flank "

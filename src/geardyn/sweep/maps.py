@@ -37,6 +37,7 @@ from ..numerics.memory import check_memory
 from . import api
 from . import engine as E
 from .dataset import assemble
+from .schema import default_quantity, is_physical  # noqa: F401  (kept as names here)
 
 DIRECTIONS = ("independent", "up", "down")
 #: the values of the key a map may take at least, and of the operating point
@@ -306,17 +307,6 @@ def regime_map(model, *, omega=None, speed=None, param=None, direction="independ
 
 
 # ---- files ----------------------------------------------------------------------------------
-def is_physical(ds) -> bool:
-    """Whether the map's case reports physical units (um, N): its meshes know b and k_m."""
-    return "dte_ptp_um" in ds
-
-
-def default_quantity(ds) -> str:
-    """What ``map.png`` contours by default: the dynamic factor for a physical case, the rms of
-    y otherwise."""
-    return "dynamic_factor" if is_physical(ds) else "y_rms"
-
-
 def quantities(ds) -> list[str]:
     """The per-point numeric variables of a map (what ``quantity`` may name)."""
     return [v for v in ds.data_vars if ds[v].dims[:2] == ("value", "param")

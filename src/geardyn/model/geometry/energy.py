@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...errors import ConfigError
-from .gears import involute
+from .involute import involute
 
 #: Sainsot, Velex & Duverger (2004), Table 1: X*(h_f, theta_f) = A/theta_f^2 + B h_f^2 +
 #: C h_f/theta_f + D/theta_f + E h_f + F for X* = L*, M*, P*, Q*.

@@ -44,30 +44,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ...errors import ConfigError
+from .involute import inverse_involute, involute  # noqa: F401  (gears.involute: public name)
 from .material import Material
-
-
-def involute(alpha):
-    """Involute function inv(alpha) = tan(alpha) - alpha [rad]."""
-    return np.tan(alpha) - alpha
-
-
-def inverse_involute(value: float) -> float:
-    """The angle alpha [rad] in [0, pi/2) with inv(alpha) = ``value`` (Newton iteration)."""
-    if not value >= 0:
-        raise ValueError(f"inverse_involute: the involute function is >= 0, got {value!r}")
-    if value == 0:
-        return 0.0
-    a = (3.0 * value) ** (1.0 / 3.0) if value < 0.5 else math.atan(value + 1.0)
-    for _ in range(60):
-        t = math.tan(a)
-        f = t - a - value
-        step = f / (t * t)
-        a -= step
-        a = min(max(a, 1e-12), math.pi / 2 - 1e-12)
-        if abs(step) < 1e-15:
-            break
-    return a
 
 
 def transverse_contact_ratio(ra1: float, rb1: float, ra2: float, rb2: float,

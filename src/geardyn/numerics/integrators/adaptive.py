@@ -22,7 +22,7 @@ from ...errors import ConfigError
 from .. import stats_layout as SL
 from ..compiled import kernels
 from ..result import BLOWUP, OK, PAIR_STAT_KEYS, TOO_MANY_STEPS, RunResult, mesh_stats
-from . import Capabilities, Integrator, Options, check_common, initial_state
+from .base import Capabilities, Integrator, Options, check_common, initial_state
 
 
 #: the statistics of the adaptive and scipy methods are taken on at least this many samples per

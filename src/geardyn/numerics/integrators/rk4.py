@@ -23,7 +23,7 @@ from .. import stats_layout as SL
 from ..codegen import BLOCK, Generator
 from ..compiled import kernels
 from ..result import LaneRun
-from . import Capabilities, Integrator, Options, check_common, initial_state
+from .base import Capabilities, Integrator, Options, check_common, initial_state
 
 _ROWS: dict = {}
 

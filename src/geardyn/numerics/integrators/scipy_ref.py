@@ -16,7 +16,7 @@ from ... import settings
 from ...errors import ConfigError
 from ..compiled import kernels
 from ..result import BLOWUP, OK, RunResult, series_mesh_stats
-from . import Capabilities, Integrator, Options, check_common, initial_state
+from .base import Capabilities, Integrator, Options, check_common, initial_state
 from .adaptive import check_tolerances, stats_samples
 
 
