@@ -188,3 +188,44 @@ def test_train_block_kernel_statistics_per_mesh_equal_the_series():
                 assert _close(st[k], want, 1e-9), (i, mi, k, st[k], want)
             impacts[mi] += st["impacts_drive"] + st["impacts_back"]
     assert (impacts > 0).all() and r.split_steps.sum() > 0
+
+
+def test_train_impacts_per_mesh_cycle_are_a_count_of_the_series_over_its_cycles():
+    """A period T of the two-stage train is one revolution of the intermediate shaft: 67 cycles
+    of stage 1 (the teeth of gear1) and 23 of stage 2 (the teeth of pinion2). Lightly loaded
+    (8 N m instead of the example's 120 N m, which never loses contact) both stages rattle on
+    the drive flank; the impacts per mesh cycle are the re-contacts counted here on the stored
+    series of each mesh's deflection (a step from |y| <= 1 onto a flank) over all the kept
+    periods, divided by periods x that mesh's own cycles per T; a sweep's point gives the same."""
+    import tomllib
+    with open("examples/two_stage.toml", "rb") as f:
+        cfg = tomllib.load(f)
+    cfg["train"]["input_torque"] = 8.0
+    teeth = {g["name"]: g["teeth"] for g in cfg["gear"]}
+    m = geardyn.load(cfg)
+    periods = 3
+    r = geardyn.simulate(m, speed=3500.0, periods=periods, transient=30, method="rk4",
+                         series_periods=periods)
+    cycles = {"stage1": teeth["gear1"], "stage2": teeth["pinion2"]}
+    assert [law.cycles for law in m.system.meshes] == [67, 23] == list(cycles.values())
+    assert r.time[-1] - r.time[0] == pytest.approx(periods * r.mesh_period, rel=1e-12)
+    rows = r.summary["meshes"]
+    counts = {}
+    for i, row in enumerate(rows):
+        y = r.states[:, m.system.mesh_state_index(i)]
+        mode = np.where(y > 1.0, 1, np.where(y < -1.0, -1, 0))
+        left = (mode[:-1] == 0) & (mode[1:] != 0)
+        drive = int(np.count_nonzero(left & (mode[1:] > 0)))
+        back = int(np.count_nonzero(left & (mode[1:] < 0)))
+        n = periods * cycles[row["name"]]
+        assert drive > n / 4, (row["name"], drive)  # rattling: a count worth dividing
+        assert row["impacts_drive_per_cycle"] == pytest.approx(drive / n, rel=1e-12), \
+            (row["name"], row["impacts_drive_per_cycle"], drive, n)
+        assert row["impacts_back_per_cycle"] == pytest.approx(back / n, abs=1e-15)
+        assert r.mesh_quantities(i)["impacts_drive_per_cycle"] == row["impacts_drive_per_cycle"]
+        counts[row["name"]] = drive / n
+    # the sweeps divide their counts on their own (sweep.dataset): the same point, the same count
+    ds = geardyn.sweep(m, speed=(3500.0, 3600.0, 2), periods=periods, transient=30)
+    for name, want in counts.items():
+        got = float(ds["impacts_drive_per_cycle"].sel(mesh=name).values[0, 0])
+        assert got == pytest.approx(want, rel=1e-12), (name, got, want)
