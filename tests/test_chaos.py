@@ -94,6 +94,28 @@ def test_rk4_simulate_lyapunov_after_a_long_transient():
     assert r.lyapunov == pytest.approx(r.lyapunov_trace[-1], rel=1e-12)
 
 
+def test_two_trajectory_exponent_does_not_depend_on_the_renormalisation_interval():
+    """Permanent contact at constant stiffness: the flow is affine, so the separation of the two
+    trajectories evolves by the linear part alone (the RK4 map of an affine system is affine)
+    and pulling it back to d0 every 1, 3 or 4 periods only rescales it. The log growth over the
+    same 120 periods is the same however it is split, so is the exponent (to the rounding of
+    the separations, measured 3e-7 of it), and it is the analytic max Re(eig(A)) to the
+    initial alignment; the running estimate has one point per renormalisation."""
+    nd = NondimensionalParams(**LINEAR)
+    w, periods = 1.3, 120
+    T = 2 * math.pi / w
+    exact = float(np.max(np.linalg.eigvals(system_matrix(nd, w, mode=1)).real))
+    runs = {k: largest_lyapunov(nd, w, periods=periods, transient=100, method="two-trajectory",
+                                integrator="rk4", renorm_periods=k) for k in (1, 3, 4)}
+    for k, r in runs.items():
+        assert r.options["renorm_periods"] == k
+        assert r.trace.size == periods // k and r.time[-1] == pytest.approx(periods * T)
+        assert abs(r.exponent - runs[1].exponent) < 1e-5 * abs(exact), \
+            (k, r.exponent, runs[1].exponent)
+        assert abs(r.exponent - exact) < 3.0 / (periods * T), (k, r.exponent, exact)
+    assert exact < -0.01  # a decay rate that a wrong time base would change
+
+
 def test_lyapunov_negative_for_period_n():
     nd = NondimensionalParams(**CHAOTIC)
     for w, label in ((0.7, "period-1"), (1.25, "period-3")):
