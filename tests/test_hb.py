@@ -18,6 +18,7 @@ import geardyn
 from geardyn.continuation import continue_orbit, find_orbit, harmonic_balance, hb_branch
 from geardyn.continuation.hb import HBSystem
 from geardyn.errors import ConfigError, GeardynError
+from geardyn.model.system import MeshLaw
 from geardyn.numerics.linear import harmonic_response
 
 STATS = ("y_max", "y_min", "y_rms")
@@ -149,6 +150,45 @@ def test_coupled_branch_through_contact_loss_matches_shooting():
         worst[H] = max(errs)
     # measured: 4.4e-5 (H = 8), 3.6e-6 (H = 16)
     assert worst[8] < 2e-4 and worst[16] < 1e-5 and worst[8] > 5 * worst[16]
+
+
+def test_dead_zone_with_a_stiffness_inside_the_gap_is_the_piecewise_law():
+    """f(y) = g y inside |y| <= 1, y - (1 - g) above, y + (1 - g) below (continuous at +-1,
+    slope g inside and 1 outside): analytic values of the law the HB residual evaluates."""
+    g = 0.3
+    law = MeshLaw(name="m", dof=0, xi=0.05, gap_ratio=g)
+    y = np.array([-3.0, -1.0, -0.25, 0.0, 0.5, 1.0, 2.0])
+    want = np.array([-3.0 + (1 - g), -g, -0.25 * g, 0.0, 0.5 * g, g, 2.0 - (1 - g)])
+    np.testing.assert_allclose(law.dead_zone(y), want, rtol=0, atol=1e-15)
+    h = 1e-6
+    for v in (-2.0, -0.5, 0.3, 1.7):
+        slope = (law.dead_zone(v + h) - law.dead_zone(v - h)) / (2 * h)
+        assert slope == pytest.approx(float(law.dead_zone_slope(v)), abs=1e-8)
+        assert float(law.dead_zone_slope(v)) == (g if abs(v) < 1 else 1.0)
+
+
+def test_orbits_with_a_stiffness_inside_the_gap():
+    """gap_stiffness_ratio g = 0.3. (a) The SDOF oscillator at w_bar = 1.2 stays inside the gap
+    all the time, where it is the linear oscillator y'' + 2 xi y' + g y = Fm + ea w^2 cos(w t):
+    y = Fm / g + Re(ea w^2 e^(i w t) / (g - w^2 + 2 i xi w)), which HB must give exactly.
+    (b) The coupled case at w_bar = 0.5 leaves and re-enters the drive flank: the HB orbit
+    against the shooting orbit, whose kernels carry the law on their own (measured 2.6e-5 at
+    H = 16)."""
+    g, w = 0.3, 1.2
+    m = _model(dict(SDOF, gap_stiffness_ratio=g))
+    sol = harmonic_balance(m, w, harmonics=4)
+    t = np.linspace(0.0, 2 * np.pi / w, 41)
+    ea, xi, Fm = SDOF["ea"], SDOF["xi55"], SDOF["Fm"]
+    y = Fm / g + np.real(ea * w * w * np.exp(1j * w * t) / (g - w * w + 2j * xi * w))
+    assert np.all(np.abs(y) < 1.0)                      # inside the gap: g y is the force
+    assert np.max(np.abs(sol.evaluate(t)[:, 8] - y)) < 1e-10
+    assert sol.stats["contact_loss_fraction"] == 1.0
+    m = _model(dict(BASE, gap_stiffness_ratio=g))
+    o = find_orbit(m, omega=0.5)
+    assert o.stats["y_max"] > 1.0 and 0.3 < o.stats["contact_loss_fraction"] < 0.95
+    s = harmonic_balance(m, 0.5, harmonics=16, guess=o)
+    assert _stat_error(s, o) < 1e-4, _stat_error(s, o)
+    assert np.max(np.abs(s.state() - o.state)) < 1e-3
 
 
 def test_reversing_friction_orbit_matches_shooting():
