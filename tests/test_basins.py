@@ -82,6 +82,36 @@ def test_identify_period_two_phases_are_one_and_distinct_orbits_two():
     assert ident.labels.tolist() == [0, 0, 1, AT.DIVERGED, AT.DIVERGED]
 
 
+def test_set_distance_is_two_sided():
+    """The Hausdorff distance of two point sets is the larger of the two one-sided distances:
+    a set that lies on another one but misses one of its points is that point's distance away,
+    whichever set is named first."""
+    A = np.array([[0.0, 0.0], [1.0, 0.0]])
+    B = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 3.0]])
+    assert AT.hausdorff(A, B) == 3.0 and AT.hausdorff(B, A) == 3.0
+    assert AT.hausdorff(A, A[::-1]) == 0.0
+    C = A + [[0.0, 0.5], [0.25, 0.0]]                   # each point moved: the largest move
+    assert AT.hausdorff(A, C) == 0.5 and AT.hausdorff(C, A) == 0.5
+
+
+def test_identify_keeps_apart_a_period_two_set_that_covers_only_one_side():
+    """Two period-2 orbits: a just split one, its points 5e-4 x the amplitude apart (so it is
+    period 2, the detector's tolerance is 1e-4, but both points lie within the merge tolerance
+    1e-3 of one point), and one through that point and a far one. Every point of the first lies
+    on the second, not the other way round: two attractors, whichever start comes first (the
+    first start of a period is the one each cluster is grown from)."""
+    S = 64
+    split = np.array([[1.0, 0.5], [1.0005, 0.5]])
+    other = np.array([[1.0, 0.5], [0.2, -0.3]])
+    ptp = np.ones((3, 2))
+    for order in ((split, other, split), (other, split, other)):
+        P = np.array([_orbit(X, phase, S) for X, phase in zip(order, (0, 0, 1))])
+        ident = AT.identify(P, ptp)
+        assert ident.labels.tolist() == [0, 1, 0], ident.labels
+        assert [a.period for a in ident.attractors] == [2, 2]
+        assert [a.members for a in ident.attractors] == [2, 1]
+
+
 def test_identify_clouds_by_their_sets_not_a_sample():
     """Starts on one quasi-periodic circle (an irrational rotation) at different phases share
     no sample, yet are one attractor; a second circle of another radius is another; a start
