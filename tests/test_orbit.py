@@ -18,6 +18,7 @@ from conftest import BASE
 import geardyn
 from geardyn.cli import main
 from geardyn.continuation import PeriodMap, find_orbit
+from geardyn.continuation.floquet import floquet_multipliers, spectral_radius
 from geardyn.errors import ConfigError, GeardynError
 from geardyn.numerics import integrators
 from geardyn.numerics.integrators import raise_for_status
@@ -79,6 +80,50 @@ def test_linear_orbit_is_the_analytic_steady_state(omega):
     # the tangent vectors ride on the steps chosen for the state (not error-controlled): 1e-6
     assert np.max(np.abs(got - np.sort_complex(mu_exact))) < 1e-6
     assert orbit.stable
+
+
+def _by_modulus(lam):
+    """Largest modulus first, a conjugate pair with its positive imaginary part first."""
+    return np.array(sorted(np.asarray(lam, complex), key=lambda z: (-abs(z), -z.imag)))
+
+
+def test_multipliers_are_ordered_largest_modulus_first_conjugates_by_imaginary_part():
+    """A real matrix with known eigenvalues (2x2 rotation-scaling blocks for the complex pairs,
+    moved off the diagonal by a change of basis)."""
+    lam = [0.05, -0.7, 0.2 + 0.3j, 1.5, 0.6 - 0.8j, -0.9]
+    want = [1.5, 0.6 + 0.8j, 0.6 - 0.8j, -0.9, -0.7, 0.2 + 0.3j, 0.2 - 0.3j, 0.05]
+    blocks = [np.array([[z.real, z.imag], [-z.imag, z.real]]) if isinstance(z, complex)
+              else np.array([[z]]) for z in lam]
+    D = scipy.linalg.block_diag(*blocks)
+    V = np.eye(8) + 0.3 * np.random.default_rng(5).normal(size=(8, 8))
+    got = floquet_multipliers(V @ D @ np.linalg.inv(V))
+    assert np.max(np.abs(got - np.array(want))) < 1e-10, got
+    assert spectral_radius(got) == pytest.approx(abs(got[0]), rel=1e-14)
+
+
+def test_orbit_reports_the_largest_multiplier_first(tmp_path, capsys):
+    """The linear regime at w_bar = 1.3: the multipliers are exp(lambda T) of the eigenvalues of
+    A; the orbit lists them largest modulus first, and ``geardyn orbit`` prints the largest as
+    its leading multiplier (orbit.json lists them in the same order)."""
+    w = 1.3
+    m = _model(LINEAR)
+    A = system_matrix(m.nondim, w, 1)
+    want = _by_modulus(np.linalg.eigvals(scipy.linalg.expm(A * 2 * math.pi / w)))
+    assert np.min(np.abs(np.diff(np.unique(np.round(np.abs(want), 9))))) > 1e-4  # apart
+    orbit = find_orbit(m, omega=w, guess="equilibrium")
+    assert np.max(np.abs(orbit.multipliers - want)) < 1e-6, (orbit.multipliers, want)
+    assert abs(orbit.multipliers[0]) == pytest.approx(orbit.spectral_radius, rel=1e-14)
+    m_path = tmp_path / "linear.toml"
+    m_path.write_text("[nondimensional]\n" + "\n".join(f"{k} = {v}" for k, v in LINEAR.items()))
+    rc = main(["orbit", str(m_path), "--omega", str(w), "--out", str(tmp_path / "o"),
+               "--no-plot"])
+    assert rc == 0
+    out = capsys.readouterr().out
+    lead = complex(out.split("leading multiplier ")[1].split(")")[0].replace("i", "j"))
+    assert abs(lead - want[0]) < 1e-5, (out, want[0])
+    d = json.loads((tmp_path / "o" / "orbit.json").read_text())
+    got = np.array([z["re"] + 1j * z["im"] for z in d["multipliers"]])
+    assert np.max(np.abs(got - want)) < 1e-6
 
 
 def test_stable_orbit_attracts_and_unstable_orbit_repels_a_simulation():
