@@ -838,7 +838,7 @@ def modes_at_speed(pset: PlanetarySet, omega: float, tol: float = 1e-6,
     sorted ascending, their complex shapes (the displacement part) and kinds. ``preload``:
     include the centrifugal bearing preload K_pre (module docstring). A divergence (real
     lambda) is reported with its growth rate as a negative frequency."""
-    from scipy.linalg import eig
+    from scipy.linalg import cholesky, eig, solve_triangular
     if omega != 0:
         for h in CENTRAL:
             m = pset.member(h)
@@ -849,15 +849,24 @@ def modes_at_speed(pset: PlanetarySet, omega: float, tol: float = 1e-6,
     model = linear_model(pset)
     n = len(model.names)
     Ks = model.K - omega ** 2 * (model.K_omega - (model.K_pre if preload else 0.0))
+    # mass-normalised (p = L^T q, M = L L^T) and scaled (v = p' / w0) first-order form: the
+    # eigenvalues lambda of [[0, w0 I], [-Kt / w0, -Omega Gt]] are those of the system
+    L = cholesky(model.M, lower=True)
+
+    def sandwich(A):
+        X = solve_triangular(L, A, lower=True)
+        return solve_triangular(L, X.T, lower=True).T
+
+    Kt, Gt = sandwich(Ks), sandwich(model.G)
+    w2 = np.abs(np.linalg.eigvalsh(sandwich(model.K)))
+    scale = max(math.sqrt(w2.max()), 1.0)
+    w0 = math.sqrt(scale * max(math.sqrt(np.median(w2)), 1.0))
     A = np.zeros((2 * n, 2 * n))
-    B = np.zeros((2 * n, 2 * n))
-    A[:n, n:] = np.eye(n)
-    A[n:, :n] = -Ks
-    A[n:, n:] = -omega * model.G
-    B[:n, :n] = np.eye(n)
-    B[n:, n:] = model.M
-    lam, vec = eig(A, B)
-    scale = max(np.sqrt(np.abs(np.linalg.eigvals(np.linalg.solve(model.M, model.K)))).max(), 1)
+    A[:n, n:] = w0 * np.eye(n)
+    A[n:, :n] = -Kt / w0
+    A[n:, n:] = -omega * Gt
+    lam, vec = eig(A)
+    vec = np.vstack([solve_triangular(L.T, vec[:n], lower=False), vec[n:]])
     pick = []
     for i, z in enumerate(lam):
         if abs(z.imag) > 1e-6 * scale and z.imag > 0:
