@@ -100,6 +100,21 @@ def test_issue_example_is_consistent_within_its_digits():
         build(five)
 
 
+def test_issue_example_made_consistent():
+    """Module 3 mm (r_c = m (26 + 34) / 2 = 90 mm) and cos a = 0.91: base radii m z cos a / 2 =
+    35.49, 46.41, 128.31 mm give equal base pitches (no warning) and equal operating pressure
+    angles (standard geometry); the issue's four-digit 128.2 mm ring is 8.5e-4 short."""
+    t = copy.deepcopy(ISSUE_EXAMPLE)
+    for table, z in (("sun", 26), ("planet", 34), ("ring", 94)):
+        t[table]["base_radius"] = 0.003 * z * 0.91 / 2
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        s = planetary_from_config(t)
+    assert s.alpha_sun == pytest.approx(s.alpha_ring, abs=1e-12)
+    assert s.cos_alpha_sun == pytest.approx(0.91, rel=1e-14)
+    assert 0.1282 / t["ring"]["base_radius"] - 1 == pytest.approx(-8.6e-4, abs=1e-5)
+
+
 # ---- kinematics and phases -----------------------------------------------------------------
 def test_speeds_follow_willis_for_each_held_member():
     s = build(generic(n=3))                 # ring held (k_theta)

@@ -105,7 +105,8 @@ Modes (:func:`natural_modes`): the generalised eigenproblem K phi = w^2 M phi. W
 equally spaced planets and isotropic supports the set has cyclic symmetry and (Lin & Parker
 1999) every mode is **rotational** (central members only rotate; every planet moves alike),
 **translational** (central members only translate; degenerate pairs) or a **planet** mode
-(central members still; N-3 fold, for N >= 4). Counting the cyclic harmonics: with n_u central
+(central members still; N-3 fold, for N >= 4; the theorem needs N >= 3, with fewer planets
+modes come out ``mixed``). Counting the cyclic harmonics: with n_u central
 rotations and n_t translating central members, n_u + 3 rotational modes, n_t + 3 translational
 pairs and 3 (N - 3) planet modes; all members free: 6 + 2 x 6 + 3 (N - 3) = 3 N + 9. The
 rigid-body rotation (one central member held, the other two free) is the rotational mode at
