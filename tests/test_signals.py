@@ -160,3 +160,35 @@ def test_a_long_compiled_run_stops_within_seconds(args, sig, status, word, tmp_p
     assert err.splitlines()[-1] == f"geardyn: {word}" and "Traceback" not in err, err
     assert not out.exists()
     assert waited < 10.0, f"{waited:.1f} s from the signal to the exit"
+
+
+# ---- a reader that closes the pipe early ----------------------------------------------------
+@pytest.mark.parametrize("args, unbuffered", [
+    (["params", "examples/idler_train.toml"], False),
+    (["params", "examples/idler_train.toml"], True),   # the print itself fails, not the flush
+    (["params", "paper", "--json"], False),
+    (["--help"], False),
+    (["simulate", "--help"], False),
+    (["modes", "examples/idler_train.toml", "--out", "{tmp}/modes"], True),
+])
+def test_a_closed_output_pipe_ends_quietly_with_status_141(args, unbuffered, tmp_path):
+    """``geardyn params case.toml | head``: the reader goes before the command has printed
+    (here it closes its end before the command starts, so the first write finds no reader):
+    no traceback and no "Exception ignored" at exit, only the status 141 (128 + SIGPIPE).
+    Buffered (the usual standard output into a pipe) the error comes when the output is
+    flushed; unbuffered (PYTHONUNBUFFERED) in the first print."""
+    args = [a.format(tmp=tmp_path) for a in args]
+    env = _env()
+    env.pop("PYTHONUNBUFFERED", None)
+    if unbuffered:
+        env["PYTHONUNBUFFERED"] = "1"
+    r, w = os.pipe()
+    os.close(r)
+    try:
+        p = subprocess.run([sys.executable, "-m", "geardyn.cli", *args], stdout=w,
+                           stderr=subprocess.PIPE, text=True, env=env, cwd=ROOT, timeout=300)
+    finally:
+        os.close(w)
+    assert p.returncode == 141, (p.returncode, p.stderr)
+    assert "Traceback" not in p.stderr and "Exception ignored" not in p.stderr, p.stderr
+    assert "BrokenPipe" not in p.stderr, p.stderr

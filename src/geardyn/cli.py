@@ -5,13 +5,16 @@ the exit status is 2; output files are written only when a command succeeds. The
 (``--out``) is checked before any work. Ctrl-C (SIGINT) and SIGTERM stop a command the same way:
 staged outputs are removed (a sweep keeps its finished chunks for ``--resume``), one line
 ``geardyn: interrupted`` or ``geardyn: terminated`` is printed, and the exit status is 130 or
-143 (128 + the signal number).
+143 (128 + the signal number). A reader that stops reading the output early (``geardyn params
+case.toml | head``) ends a command quietly, without a traceback, with the status 141 (128 +
+SIGPIPE, the status a shell reports for a command that the same closed pipe stops).
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import signal
 import sys
 import warnings
@@ -95,7 +98,41 @@ def _show_warning(message, category, filename, lineno, file=None, line=None):
     print(f"geardyn: warning: {message}", file=sys.stderr)
 
 
+#: the exit status when the standard output's reader has gone (128 + SIGPIPE, as a shell reports
+#: for ``yes | head``)
+EXIT_BROKEN_PIPE = 141
+
+
+def _detach_stdout() -> None:
+    """After a broken pipe: the standard output's descriptor pointed at the null device, so
+    that the interpreter's own flush at exit writes nowhere instead of failing again (the
+    recipe of Python's documentation for SIGPIPE)."""
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):  # no descriptor (captured or closed)
+        return
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, fd)
+    finally:
+        os.close(devnull)
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run one command; returns its exit status (0, 2 for an input error, 130/143 when
+    interrupted/terminated, 141 when the output's reader closed the pipe)."""
+    try:
+        try:
+            return _main(argv)
+        finally:  # what is still buffered fails here, not in the interpreter's exit
+            if sys.stdout is not None:
+                sys.stdout.flush()
+    except BrokenPipeError:
+        _detach_stdout()
+        return EXIT_BROKEN_PIPE
+
+
+def _main(argv: list[str] | None) -> int:
     warnings.showwarning = _show_warning
     parser = build_parser()
     args = parser.parse_args(argv)
