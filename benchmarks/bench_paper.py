@@ -5,8 +5,11 @@
 
 Cold: an empty numba compile cache (``NUMBA_CACHE_DIR`` set to a new folder), as on the first run
 after an install, so every compiled kernel the report uses is compiled first. Warm: the same
-cache, filled by the cold run. The 1-minute load average before and after each run is printed
-beside it: on a shared machine the times grow with the load.
+cache, filled by the cold run. The machine's load average is printed first (1, 5 and 15 minutes,
+``machine.print_machine``), and beside each time the 1-minute load average before the run and
+its range during the run (sampled every second): on a shared machine the times grow with the
+load, so a figure is quoted with the load it was measured under. The load during a run counts
+the run itself too (up to one per thread it keeps busy).
 """
 
 from __future__ import annotations
@@ -20,14 +23,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from machine import print_machine
-
-
-def _load() -> str:
-    try:
-        return f"{os.getloadavg()[0]:.2f}"
-    except OSError:
-        return "n/a"
+from machine import LoadDuring, print_machine
 
 
 def bench_paper(reduced: bool) -> list[float]:
@@ -38,12 +34,12 @@ def bench_paper(reduced: bool) -> list[float]:
             with tempfile.TemporaryDirectory() as out:
                 cmd = [sys.executable, "-m", "geardyn.cli", "paper", "--quiet", "--out",
                        str(Path(out) / "paper")] + (["--reduced"] if reduced else [])
-                before = _load()
-                t0 = time.perf_counter()
-                subprocess.run(cmd, env=env, check=True, capture_output=True)
-                times.append(time.perf_counter() - t0)
+                with LoadDuring() as load:
+                    t0 = time.perf_counter()
+                    subprocess.run(cmd, env=env, check=True, capture_output=True)
+                    times.append(time.perf_counter() - t0)
             print(f"'geardyn paper{' --reduced' if reduced else ''}' {label}: "
-                  f"{times[-1]:.1f} s (load average {before} -> {_load()})", flush=True)
+                  f"{times[-1]:.1f} s (load average {load})", flush=True)
     return times
 
 
