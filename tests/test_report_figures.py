@@ -265,3 +265,187 @@ def test_mesh_stiffness_legend_covers_no_curve():
                   & (xy[:, 1] < leg.y1))
         assert not inside.any(), line.get_label()
     assert _inside_figure(fig, ax.get_legend())
+
+
+# ---- issue 23 item 15: Campbell colours and labels, train panels' time axis, tick labels ----
+THREE_STAGE = """
+[case]
+name = "three-stage"
+[train]
+input = "motor"
+output = "gear3"
+input_torque = 120.0
+[[rotor]]
+name = "motor"
+inertia = 0.012
+[[shaft]]
+name = "input_shaft"
+between = ["motor", "pinion1"]
+k = 4.0e4
+c = 4.0
+[[shaft]]
+name = "s2"
+between = ["gear1", "pinion2"]
+k = 2.5e5
+c = 10.0
+[[shaft]]
+name = "s3"
+between = ["gear2", "pinion3"]
+k = 5.0e5
+c = 10.0
+""" + "".join(f"""
+[[gear]]
+name = "{name}"
+teeth = {z}
+base_radius = {r}
+inertia = {j}
+""" for name, z, r, j in (("pinion1", 19, 0.0223, 1.2e-4), ("gear1", 61, 0.0223 * 61 / 19, 1.2e-2),
+                          ("pinion2", 22, 0.031, 3.5e-4), ("gear2", 67, 0.031 * 67 / 22, 3.2e-2),
+                          ("pinion3", 25, 0.04, 8e-4), ("gear3", 73, 0.04 * 73 / 25, 8e-2))) + \
+    "".join(f"""
+[[mesh]]
+name = "st{i}"
+driving = "pinion{i}"
+driven = "gear{i}"
+km = {km}
+ka = 5.0e7
+c = 1000.0
+b = 20e-6
+""" for i, km in ((1, 4.0e8), (2, 5.0e8), (3, 6.0e8)))
+
+
+@pytest.fixture(scope="module")
+def three_stage_modes(tmp_path_factory):
+    from geardyn.modes import modes
+    path = tmp_path_factory.mktemp("three") / "three_stage.toml"
+    path.write_text(THREE_STAGE)
+    return modes(geardyn.load(path))
+
+
+def test_campbell_gives_every_ray_its_own_colour(three_stage_modes):
+    """Three stages x 3 harmonics = 9 rays: the colour cycle of 8 gave '1 x mesh st1' and
+    '3 x mesh st3' the same orange; each ray has its own colour, none the modes' blue, and the
+    line style tells the harmonic."""
+    from matplotlib.colors import to_rgba
+    m = three_stage_modes
+    assert len(m.rays) == 9
+    ax = m.plot()
+    by_name = {ln.get_label(): ln for ln in ax.get_lines()}
+    colours = [to_rgba(by_name[r["name"]].get_color()) for r in m.rays]
+    assert len(set(colours)) == len(colours)
+    assert to_rgba("C0") not in colours
+    styles = {r["name"]: by_name[r["name"]].get_linestyle() for r in m.rays}
+    assert styles["1 x mesh st1"] == styles["1 x mesh st3"] != styles["3 x mesh st3"]
+    # longer lists: still distinct (tab20 less its blues, then evenly spaced hues)
+    from geardyn.plots.modes import ray_colors
+    for n in (1, 9, 10, 18, 19, 40):
+        cs = ray_colors(n)
+        assert len(cs) == n and len(set(cs)) == n and to_rgba("C0") not in cs
+
+
+def _mode_labels(ax):
+    import re
+    return [t for t in ax.texts if re.fullmatch(r"\d+: \d+ Hz", t.get_text())]
+
+
+def test_campbell_labels_of_close_modes_are_a_text_height_apart(three_stage_modes):
+    """Modes 5 and 6 of the three-stage train are 139 Hz apart (under a label's height at this
+    scale): their labels overlapped. Every label's box clears the next one's, stays in the axes
+    and names its mode; a moved label has a leader to its line."""
+    m = three_stage_modes
+    f = np.asarray(m.frequency_hz)
+    assert np.min(np.diff(np.sort(f))) < 0.02 * f.max()  # the case has close modes
+    ax = m.plot()
+    fig = ax.figure
+    rend = _renderer(fig)
+    labels = _mode_labels(ax)
+    assert len(labels) == len(f)
+    from matplotlib.text import Text          # the text's own box (an Annotation's holds its leader)
+    boxes = sorted(((Text.get_window_extent(t, rend), t) for t in labels), key=lambda bt: bt[0].y0)
+    height = max(b.height for b, _ in boxes)
+    for (b0, _), (b1, _) in zip(boxes, boxes[1:]):
+        assert b1.y0 - b0.y0 >= height * 0.999     # at least a text height apart
+        assert not b0.overlaps(b1)
+    axbox = ax.get_window_extent(rend)
+    for b, t in boxes:
+        assert axbox.y0 <= b.y0 and b.y1 <= axbox.y1 + 0.5
+        i = int(t.get_text().split(":")[0]) - 1
+        f_px = ax.transData.transform([(0.0, f[i])])[0][1]
+        # near its line (within a few label heights), with a leader where it was moved
+        assert abs(b.y0 - f_px) < 4 * height
+        if abs(b.y0 - f_px) > 0.5 * height:
+            assert t.arrow_patch is not None
+
+
+@pytest.fixture(scope="module")
+def idler_response():
+    model = geardyn.load(EXAMPLES / "idler_train.toml")
+    return geardyn.simulate(model, speed=3000, lyapunov=False)  # period-1: a Poincare window
+
+
+def _span_of_time_panel(ax):
+    x = ax.get_lines()[0].get_xdata()
+    return float(x[-1] - x[0])
+
+
+def test_train_time_history_counts_the_mesh_cycles_it_shows(idler_response):
+    """A train's panel (a) shows the last 10 cycles of its mesh: its title said "last 10
+    periods" over an axis of mesh cycles (a period T of a train holds several: 67 of stage 1
+    on the two-stage example). Title, axis label and the plotted span now say the same."""
+    import re
+    r = idler_response
+    fig = plot_response(r)
+    rows = [a for a in fig.axes if "(a) time history" in a.get_title()]
+    assert len(rows) == len(r.model.system.meshes)
+    for ax, mesh in zip(rows, r.model.system.meshes):
+        title = ax.get_title()
+        n = int(re.search(r"last (\d+) mesh cycles", title).group(1))
+        assert f"({mesh.cycles} per period T)" in title
+        assert ax.get_xlabel() == f"time [cycles of mesh {mesh.name}]"
+        assert _span_of_time_panel(ax) == pytest.approx(n, rel=1e-9)
+        # the mesh's own cycles: n of them last n / cycles periods T
+        t = ax.get_lines()[0].get_xdata()
+        assert (t[1] - t[0]) * r.samples_per_period / mesh.cycles == pytest.approx(1, rel=1e-9)
+
+
+def test_pair_time_history_keeps_mesh_periods(physical_p1):
+    fig = plot_response(physical_p1)
+    ax = next(a for a in fig.axes if "(a) time history" in a.get_title())
+    assert ax.get_title() == "(a) time history, last 10 periods"
+    assert ax.get_xlabel() == "time [mesh periods]"
+    assert _span_of_time_panel(ax) == pytest.approx(10, rel=1e-9)
+
+
+def _x_tick_labels_clear(fig):
+    """(axis, visible tick label boxes) of every x axis of ``fig``, secondary ones included."""
+    rend = _renderer(fig)
+    out = []
+    for ax in fig.axes + _secondary_axes(fig):
+        lo, hi = sorted(ax.get_xlim())
+        boxes = [lab.get_window_extent(rend) for tick, lab in
+                 zip(ax.xaxis.get_major_ticks(), ax.xaxis.get_ticklabels())
+                 if lab.get_visible() and lab.get_text() and
+                 lo - 1e-9 * (hi - lo) <= tick.get_loc() <= hi + 1e-9 * (hi - lo)]
+        out.append((ax, sorted(boxes, key=lambda b: b.x0)))
+    return out
+
+
+@pytest.mark.parametrize("case", ["idler", "pair"])
+def test_x_tick_labels_of_the_response_panels_do_not_run_together(case, idler_response,
+                                                                  physical_p1):
+    """The Poincare panel's um axis on top read "28.17528.200..." on a train (the idler's
+    "23.950 23.975 ..." 5 px apart): two tick labels of an x axis are half an em apart at least,
+    and no axis has more than 6 labels (the pair's top axes had 9)."""
+    r = idler_response if case == "idler" else physical_p1
+    if case == "idler":
+        assert r.classification == "period-1"          # the Poincare map in a window
+    fig = plot_response(r)
+    checked = 0
+    for ax, boxes in _x_tick_labels_clear(fig):
+        size = ax.xaxis.get_ticklabels()[0].get_fontsize() if boxes else 0.0
+        half_em = 0.5 * size * fig.dpi / 72.0
+        assert len(boxes) <= 6, (ax.get_xlabel(), len(boxes))
+        for b0, b1 in zip(boxes, boxes[1:]):
+            assert b1.x0 - b0.x1 >= half_em, (ax.get_xlabel(), b1.x0 - b0.x1, half_em)
+        checked += len(boxes) >= 2
+    assert checked >= 4

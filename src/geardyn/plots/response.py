@@ -19,12 +19,28 @@ def operating_point_label(resp) -> str:
     return s
 
 
+#: the most ticks on the x axes of the panels (and their um axes on top): a Poincare window's
+#: labels such as "28.175" ran into each other at matplotlib's default density
+MAX_X_TICKS = 5
+
+
+def _few_ticks(axis) -> None:
+    """At most :data:`MAX_X_TICKS` ticks on ``axis`` (an x axis or a secondary one) at round
+    steps, without an offset."""
+    from matplotlib.ticker import MaxNLocator, ScalarFormatter
+    axis.set_major_locator(MaxNLocator(nbins=MAX_X_TICKS - 1, steps=[1, 2, 2.5, 5, 10]))
+    fmt = axis.get_major_formatter()
+    if isinstance(fmt, ScalarFormatter):
+        fmt.set_useOffset(False)
+
+
 def plot_response(resp, fig=None, ax=None, last_periods: int = 10, max_order: float = 4.0,
                   mesh=None):
     """Four panels as in the seed paper's Figs. 2-6: (a) time history of y over the last
-    periods, (b) amplitude spectrum in multiples of the mesh frequency, (c) phase portrait
-    y-y', (d) Poincare map; for a train one row of them per mesh (or only ``mesh``, a name or
-    index), each mesh's y in its own b.
+    ``last_periods`` mesh cycles (of a pair: mesh periods, its period T; of a train: cycles of
+    that mesh, several of which make one period T), (b) amplitude spectrum in multiples of the
+    mesh frequency, (c) phase portrait y-y', (d) Poincare map; for a train one row of them per
+    mesh (or only ``mesh``, a name or index), each mesh's y in its own b.
 
     ``ax``: four matplotlib Axes to draw into (any shape, e.g. from ``subplots(2, 2)``; one mesh
     only); otherwise the panels are made in ``fig`` (or a new Figure). Returns the Figure."""
@@ -78,6 +94,7 @@ def _response_panels(resp, axs, m, last_periods, max_order, tag=""):
     stored = getattr(resp, "series_periods", None) or resp.periods
     # the last ``last_periods`` cycles of this mesh (a train's T spans several of them)
     cycles = system.meshes[m].cycles
+    train = getattr(resp.model, "is_train", False)
     n_last = min(last_periods * M // cycles, stored * M) + 1
     t = resp.time[-n_last:]
     Y, YD = resp.states[:, iy], resp.states[:, iv]
@@ -89,12 +106,16 @@ def _response_panels(resp, axs, m, last_periods, max_order, tag=""):
     ax.plot((t - t[0]) / (T / cycles), y, lw=1.0, color="C0")
     for v in (-1, 1):
         ax.axhline(v, color="0.5", lw=0.7, ls="--")
-    ax.set_xlabel("time [mesh periods]")
+    # the axis counts this mesh's cycles: a pair's are its periods T, a train's T has `cycles`
+    ax.set_xlabel(f"time [cycles of mesh {system.meshes[m].name}]" if train else
+                  "time [mesh periods]")
     ax.set_ylabel("y / b")
     if b_um is not None:
         scaled_axis(ax, "y", b_um, "y [um]")
     shown = round((n_last - 1) * cycles / M)
-    ax.set_title(f"{tag}(a) time history, last {shown} periods")
+    ax.set_title(f"{tag}(a) time history, last {shown} mesh cycles ({cycles} per period T)"
+                 if train else f"{tag}(a) time history, last {shown} periods")
+    _few_ticks(ax.xaxis)
     ax = axs[0, 1]
     from ..analysis.spectrum import amplitude_spectrum
     order, amp = amplitude_spectrum(Y[:-1], M)
@@ -108,6 +129,7 @@ def _response_panels(resp, axs, m, last_periods, max_order, tag=""):
         scaled_axis(ax, "y", b_um, "amplitude of y [um]")
     ax.set_title(f"{tag}(b) amplitude spectrum (mean removed)")
     ax.set_xlim(0, max_order)
+    _few_ticks(ax.xaxis)
     ax = axs[1, 0]
     ax.plot(Y, YD, lw=0.5, color="C2")
     for v in (-1, 1):
@@ -115,21 +137,23 @@ def _response_panels(resp, axs, m, last_periods, max_order, tag=""):
     ax.set_xlabel("y / b")
     ax.set_ylabel("dy/dt_bar")
     if b_um is not None:
-        scaled_axis(ax, "x", b_um, "y [um]")
-    ax.set_title(f"{tag}(c) phase portrait, {stored} periods")
+        _few_ticks(scaled_axis(ax, "x", b_um, "y [um]").xaxis)
+    _few_ticks(ax.xaxis)
+    ax.set_title(f"{tag}(c) phase portrait, {stored} periods" + (" T" if train else ""))
     ax = axs[1, 1]
     P = resp.poincare
     ax.plot(P[:, iy], P[:, iv], ".", ms=4, color="C3")
     ax.set_xlabel("y / b")
     ax.set_ylabel("dy/dt_bar")
     if b_um is not None:
-        scaled_axis(ax, "x", b_um, "y [um]")
+        _few_ticks(scaled_axis(ax, "x", b_um, "y [um]").xaxis)
     ax.set_title(f"{tag}(d) Poincare map, t = k T, {len(P)} samples")
     window = poincare_window(P[:, iy], P[:, iv], Y, YD)
     if window is not None:
         ax.set_xlim(*window[0])
         ax.set_ylim(*window[1])
         ax.ticklabel_format(useOffset=False)
+    _few_ticks(ax.xaxis)
 
 
 #: a Poincare sequence whose spread is below this fraction of the response's peak-to-peak is
