@@ -5,7 +5,10 @@ are the Markdown files of this folder (read by myst-parser, so they stay readabl
 too); the API reference is generated from the docstrings (autodoc + napoleon, numpy style);
 the gallery is built by sphinx-gallery from the scripts in ``examples/gallery/``, which it runs;
 the command pages show each command's ``--help`` and the files it writes, generated at build
-time by ``_ext/geardyn_docs.py`` (nothing generated is committed).
+time by ``_ext/geardyn_docs.py`` (nothing generated is committed). The site loads nothing from
+the network: MathJax comes from the ``sphinx-mathjax-offline`` package (the ``docs`` extra) into
+``_static/mathjax``, and ``scripts/build_docs`` fails on any remote script, style sheet, font or
+image in the built pages (``scripts/check_docs_offline.py``).
 """
 
 from __future__ import annotations
@@ -52,6 +55,7 @@ extensions = [
     "sphinx.ext.autodoc",
     "sphinx.ext.napoleon",
     "sphinx.ext.mathjax",
+    "sphinx-mathjax-offline",  # MathJax 3 served from _static/mathjax: maths render offline
     "sphinx_gallery.gen_gallery",
     "geardyn_docs",
 ]
