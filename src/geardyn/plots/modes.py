@@ -9,8 +9,8 @@ import numpy as np
 #: font size [pt] of the mode labels at the right end of the natural-frequency lines
 LABEL_FONTSIZE = 7
 #: the lines of a mesh's harmonics 1, 2, 3, ... (and of a torque order: ``TORQUE_STYLE``)
-HARMONIC_STYLES = ("--", "-.", ":", (0, (6, 2, 1, 2, 1, 2)))
-TORQUE_STYLE = (0, (1, 1))
+HARMONIC_STYLES = ("--", "-.", ":", (0, (8, 3)))
+TORQUE_STYLE = (0, (3, 1, 1, 1, 1, 1))
 
 
 def ray_colors(n: int) -> list:
@@ -30,7 +30,7 @@ def ray_colors(n: int) -> list:
 
 def ray_style(ray: dict):
     """The line style of a ray: by the mesh harmonic of its first order (``h x mesh ...``:
-    :data:`HARMONIC_STYLES`), a torque order dotted."""
+    :data:`HARMONIC_STYLES`), a torque order dash-dot-dot (:data:`TORQUE_STYLE`)."""
     m = re.match(r"(\d+) x mesh", ray["orders"][0] if ray.get("orders") else ray["name"])
     if m is None:
         return TORQUE_STYLE
