@@ -457,8 +457,8 @@ def test_modes_of_an_idler_train_list_each_crossing_once(tmp_path, capsys):
     assert len(res.resonances) == sum(len(c["orders"]) for c in res.crossings)
     ax = res.plot()
     assert len([ln for ln in ax.lines if ln.get_marker() == "o"]) == len(want)
-    assert [ln.get_label() for ln in ax.lines if ln.get_linestyle() == "--"] == \
-        [o["name"] for o in res.rays]
+    assert [ln.get_label() for ln in ax.lines if not ln.get_label().startswith("_")] == \
+        [o["name"] for o in res.rays]                     # one line per ray, named
     # the command prints each crossing once; modes.json keeps its per-order resonances
     out = tmp_path / "m"
     assert main(["modes", "examples/idler_train.toml", "--out", str(out)]) == 0
