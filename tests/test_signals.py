@@ -59,6 +59,13 @@ def _sweep_args(cfg, out, n=512):
             str(out)]
 
 
+def _lines(err: str) -> str:
+    """stderr without the line a first run of a layout prints while it compiles its kernels
+    (a cold cache)."""
+    return "".join(line for line in err.splitlines(keepends=True)
+                   if not line.startswith("compiling kernels for this gearbox"))
+
+
 def _finished(chunks):
     """The finished chunk files (not the temporary ones being written)."""
     return sorted(p.name for p in chunks.glob("*.npz") if not p.name.startswith("."))
@@ -97,6 +104,7 @@ def test_signal_during_a_sweep_keeps_finished_chunks_and_locks_out_others(sig, s
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == status, err
+    err = _lines(err)
     assert err.count("\n") == 1 and err.startswith(f"geardyn: {word}; finished chunks are in")
     left = sorted(p.name for p in chunks.iterdir())
     assert "plan.json" in left and S.LOCK_FILE not in left
@@ -115,7 +123,7 @@ def test_signal_before_any_chunk_leaves_nothing(sig, status, word, tmp_path):
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == status, err
-    assert err == f"geardyn: {word}\n"
+    assert _lines(err) == f"geardyn: {word}\n"
     assert not out.exists()  # the sweep created it: no plan.json, no chunks folder, no lock
 
 
@@ -131,6 +139,10 @@ LONG_RUNS = [
                   "100000000"], signal.SIGINT, 130, "interrupted", id="simulate-rk4-SIGINT"),
     pytest.param(["sweep", "paper", "--omega", "1", "2", "2", "--periods", "100000000"],
                  signal.SIGTERM, 143, "terminated", id="sweep-SIGTERM"),
+    # one period T of millions of steps (as a hunting-tooth train's T of 10^5 mesh cycles):
+    # the slices end inside it
+    pytest.param(["simulate", "paper", "--omega", "1e-5", "--transient", "1000"],
+                 signal.SIGINT, 130, "interrupted", id="simulate-adaptive-long-period-SIGINT"),
     pytest.param(["simulate", "paper", "--omega", "1.2", "--transient", "100000000"],
                  signal.SIGTERM, 143, "terminated", id="simulate-adaptive-SIGTERM",
                  marks=pytest.mark.slow),
@@ -142,9 +154,11 @@ LONG_RUNS = [
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
 @pytest.mark.parametrize("args, sig, status, word", LONG_RUNS)
 def test_a_long_compiled_run_stops_within_seconds(args, sig, status, word, tmp_path):
-    """10^8 mesh periods (hours): the kernels run in slices of about 0.25 s, so a signal is
-    seen between two slices; the command ends with its one line, its status and nothing
-    written, within seconds rather than at the end of the run (it once took 30 s and more)."""
+    """10^8 mesh periods (hours), or periods T of millions of steps each: the kernels run in
+    slices of about 0.25 s (a step budget per compiled call, so a slice may end inside a
+    period), so a signal is seen between two slices; the command ends with its one line, its
+    status and nothing written, within seconds rather than at the end of the run or of the
+    period (it once took 30 s and more; 220 s on a long-period train)."""
     out = tmp_path / "o"
     proc = subprocess.Popen([sys.executable, "-m", "geardyn.cli", *args, "--out", str(out)],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,

@@ -339,7 +339,8 @@ def locate_crossing(z, znew, h, K, mode, iy):
 
 # carry: what one slice of dp45_run hands to the next, so a run in slices equals one run
 C_T, C_H, C_NEXT_PERIOD, C_NEXT_GRID, C_LSUM, C_LACC, C_JUST, C_STEPS, C_STARTED = range(9)
-C_MODES = 9
+C_DONE = 9  # 1.0 once the run has ended (its last period done, or failed)
+C_MODES = 10
 
 
 def carry_size(n):
@@ -349,7 +350,8 @@ def carry_size(n):
 
 @nb.njit(cache=True)
 def dp45_run(z0, p, n_transient, n_keep, M, store, rtol, atol, renorm, max_steps,
-             poinc, grid, stats, counters, lyap_trace, carry, per_stop, store_from):
+             poinc, grid, stats, counters, lyap_trace, carry, per_stop, store_from,
+             max_slice):
     """Adaptive Dormand-Prince 5(4) over n_transient + n_keep periods T, events located.
 
     Parameters
@@ -378,6 +380,11 @@ def dp45_run(z0, p, n_transient, n_keep, M, store, rtol, atol, renorm, max_steps
     carry : float array of ``carry_size()``; carry[C_STARTED] = 0 on the first call.
     per_stop : int
         Return at the end of this period (a slice); the next call goes on from ``carry``.
+    max_slice : int
+        Return after this many steps (tried, accepted or not) at the latest (a slice that ends
+        inside a period; <= 0: no bound); the next call goes on from ``carry`` with the step
+        it would have taken, so a run in slices takes the steps of one run.
+        ``carry[C_DONE]`` is 1.0 once the run has ended.
 
     Returns
     -------
@@ -435,10 +442,16 @@ def dp45_run(z0, p, n_transient, n_keep, M, store, rtol, atol, renorm, max_steps
         for i in range(n):
             K[0, i] = carry[C_MODES + 2 * NMESH + i]
     status_t = 0.0
+    done = False
+    slice_steps = 0
     while True:
         t_stop = next_period * T
         if next_period == total and t >= t_stop * (1 - 1e-15):
+            done = True
             break
+        if max_slice > 0 and slice_steps >= max_slice:
+            break
+        slice_steps += 1
         t_fric = next_friction_switch(t, p)
         t_target = min(t_fric, t_stop)
         # mode consistency at the start of a step (guards against drift after grazing)
@@ -457,6 +470,7 @@ def dp45_run(z0, p, n_transient, n_keep, M, store, rtol, atol, renorm, max_steps
         if steps > max_steps:
             counters[4] = 2
             status_t = t
+            done = True
             break
         hit = False
         if t + h >= t_target - 1e-13 * T:
@@ -486,6 +500,7 @@ def dp45_run(z0, p, n_transient, n_keep, M, store, rtol, atol, renorm, max_steps
             if h < 1e-14 * T:
                 counters[4] = 1
                 status_t = t
+                done = True
                 break
             continue
         counters[0] += 1
@@ -577,6 +592,7 @@ def dp45_run(z0, p, n_transient, n_keep, M, store, rtol, atol, renorm, max_steps
         if not ok:
             counters[4] = 1
             status_t = t
+            done = True
             break
         if renorm and nv > 0:
             # keep the tangent vectors representable within long periods (low w_bar):
@@ -646,10 +662,12 @@ def dp45_run(z0, p, n_transient, n_keep, M, store, rtol, atol, renorm, max_steps
                 if bad:
                     counters[4] = 1
                     status_t = t
+                    done = True
                     break
                 rhs_mode(t, z, p, modes, sgns, nv, K[0])
                 counters[2] += 1
             if next_period == total:
+                done = True
                 break
             at_end = next_period >= per_stop
             next_period += 1
@@ -672,6 +690,7 @@ def dp45_run(z0, p, n_transient, n_keep, M, store, rtol, atol, renorm, max_steps
     carry[C_LACC] = lacc
     carry[C_JUST] = 1.0 if just_switched else 0.0
     carry[C_STEPS] = steps
+    carry[C_DONE] = 1.0 if done else 0.0
     for m in range(NMESH):
         carry[C_MODES + m] = modes[m]
         carry[C_MODES + NMESH + m] = sgns[m]

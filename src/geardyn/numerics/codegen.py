@@ -521,7 +521,8 @@ class Generator:
                               f"WK[{R['txm'] + mi} * W + l]")
 
     def rk4_block(self, W: int, tangent: bool) -> str:
-        """One block of W lanes over periods per0..per1-1 (the lane loop is the inner loop)."""
+        """One block of W lanes over a range of steps, which may start and end inside a period
+        (the lane loop is the inner loop)."""
         s = self.s
         R, NR = self.block_rows(tangent)
         suffix = f"w{W}{'t' if tangent else ''}"
@@ -592,11 +593,18 @@ class Generator:
         o("")
         # ---- the block kernel -----------------------------------------------------------
         o("@nb.njit(cache=True, boundscheck=False)")
-        o(f"def rk4_block_{suffix}(WK, TB, toff, P, Q, l0, N, per0, per1, n_transient, n_keep, "
+        o(f"def rk4_block_{suffix}(WK, TB, toff, P, Q, l0, N, s0, s1, n_transient, n_keep, "
           "n_poinc, store, series, poinc, lyap_trace, split, store_from):")
-        o(f'"""RK4 over periods per0..per1-1 for the block of {W} lanes at l0 (module '
-          'docstring)."""', 1)
+        o(f'"""RK4 steps s0..s1-1 of the run (N per period; a slice may start and end inside a '
+          f'period) for the block of {W} lanes at l0 (module docstring)."""', 1)
         o(f"W = {W}", 1)
+        # a block whose lanes have all blown up stays stopped (as within one call)
+        o("anyalive = False", 1)
+        o("for l in range(W):", 1)
+        o(f"if WK[{R['alive']} * W + l] != 0.0:", 2)
+        o("anyalive = True", 3)
+        o("if not anyalive:", 1)
+        o("return", 2)
         o("zs = np.zeros(2 * NS)", 1)
         o("zn = np.zeros(2 * NS)", 1)
         o("smu = np.zeros(NMESH)", 1)
@@ -605,11 +613,15 @@ class Generator:
         o("sFeA = np.zeros(NEDGE)", 1)
         o("sFeC = np.zeros(NEDGE)", 1)
         o(f"cur = int(WK[{R['cur']} * W])", 1)
+        o("per0 = s0 // N", 1)
+        o("per1 = (s1 + N - 1) // N", 1)
         o("for per in range(per0, per1):", 1)
+        o("n_lo = s0 - per * N if per == per0 else 0", 2)
+        o("n_hi = s1 - per * N if per == per1 - 1 else N", 2)
         o("keep = per >= n_transient", 2)
         o("kidx = per - n_transient", 2)
         o(f"base = {R['S0']} if cur == 0 else {R['S1']}", 2)
-        o("if keep and store and kidx == store_from:", 2)
+        o("if n_lo == 0 and keep and store and kidx == store_from:", 2)
         o("for l in range(W):", 3)
         o("if l0 + l < series.shape[0]:", 4)
         o("for i in range(NS):", 5)
@@ -618,8 +630,8 @@ class Generator:
         # divided: a 64-bit division per step costs as much as a lane's arithmetic
         for si, (kind, idx, cyc, nrow) in enumerate(srcs):
             o(f"nc{si} = N // {cyc}", 2)
-            o(f"jn{si} = 0", 2)
-        o("for n in range(N):", 2)
+            o(f"jn{si} = n_lo % nc{si}", 2)
+        o("for n in range(n_lo, n_hi):", 2)
         for si, (kind, idx, cyc, nrow) in enumerate(srcs):
             o(f"ja{si} = toff[{si}] + 2 * jn{si} * {nrow} * W", 3)
             o(f"jn{si} = 0 if jn{si} + 1 == nc{si} else jn{si} + 1", 3)
@@ -652,6 +664,8 @@ class Generator:
         o("if l0 + l < series.shape[0]:", 5)
         o("for i in range(NS):", 6)
         o("series[l0 + l, r, i] = WK[(base + i) * W + l]", 7)
+        o("if n_hi < N:  # the slice ends inside this period: the next one goes on from here", 2)
+        o("break", 3)
         # end of a period: blow-up check, Poincare sample, tangent normalisation
         if tangent:
             o(f"vbase = {R['V0']} if cur == 0 else {R['V1']}", 2)
@@ -711,15 +725,15 @@ class Generator:
         o("")
         # ---- over all blocks, in parallel -------------------------------------------------
         o("@nb.njit(cache=True, parallel=True)")
-        o(f"def rk4_run_{suffix}(WKs, TBs, toff, P, Q, N, per0, per1, n_transient, n_keep, "
+        o(f"def rk4_run_{suffix}(WKs, TBs, toff, P, Q, N, s0, s1, n_transient, n_keep, "
           "n_poinc, store, series, poinc, lyap_trace, split, setup, store_from):")
-        o('"""All blocks (rows of WKs, TBs) over periods per0..per1-1; with ``setup`` fill '
-          'them first."""', 1)
+        o('"""All blocks (rows of WKs, TBs) over steps s0..s1-1 (N per period); with ``setup`` '
+          'fill them instead."""', 1)
         o("for bi in nb.prange(WKs.shape[0]):", 1)
         o("if setup:", 2)
         o(f"rk4_setup_{suffix}(WKs[bi], TBs[bi], toff, P, Q, bi * {W}, N)", 3)
         o("else:", 2)
-        o(f"rk4_block_{suffix}(WKs[bi], TBs[bi], toff, P, Q, bi * {W}, N, per0, per1, "
+        o(f"rk4_block_{suffix}(WKs[bi], TBs[bi], toff, P, Q, bi * {W}, N, s0, s1, "
           "n_transient, n_keep, n_poinc, store, series, poinc, lyap_trace, split, store_from)", 3)
         return o.text()
 

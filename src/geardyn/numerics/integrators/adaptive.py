@@ -3,10 +3,12 @@
 Error control on the physical states, dense output of order 4, every crossing of |y_m| = 1 of
 every mesh located on the dense output (Illinois) and the step redone to it in the old contact
 mode, steps stopped at period ends and friction switches; tangent vectors follow the same steps
-with the exact piecewise Jacobian (Lyapunov exponents, monodromy matrices). The periods run in
-slices of about :data:`geardyn.settings.SLICE_SECONDS` that continue exactly where the last
-stopped (step size, modes and the first-same-as-last stage are carried), so a run in slices
-gives the numbers of one run.
+with the exact piecewise Jacobian (Lyapunov exponents, monodromy matrices). The steps run in
+compiled slices of about :data:`geardyn.settings.SLICE_SECONDS` each (a step budget per call,
+so a slice may end inside a period T: a train's T may hold 10^5 mesh cycles) that continue
+exactly where the last stopped (step size, modes and the first-same-as-last stage are
+carried), so a run answers Ctrl-C within a slice and a run in slices gives the numbers of
+one run.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ import numpy as np
 from ... import settings
 from ...errors import ConfigError
 from .. import stats_layout as SL
-from ..compiled import kernels
+from ..compiled import before_first_call, kernels
 from ..result import BLOWUP, OK, PAIR_STAT_KEYS, TOO_MANY_STEPS, RunResult, mesh_stats
 from . import Capabilities, Integrator, Options, check_common, initial_state
 
@@ -28,6 +30,11 @@ from . import Capabilities, Integrator, Options, check_common, initial_state
 #: the statistics of the adaptive and scipy methods are taken on at least this many samples per
 #: period, whatever the sampling of the stored series
 STATS_SAMPLES = 64
+
+
+#: steps of the first compiled slice; the later ones are sized to take about
+#: :data:`geardyn.settings.SLICE_SECONDS` each
+FIRST_SLICE_STEPS = 2000
 
 
 def stats_samples(M: int) -> int:
@@ -78,6 +85,9 @@ class Adaptive(Integrator):
                 options.samples_per_period * system.max_cycles) + 1)
         return int(lanes * per_lane)
 
+    def kernel_entries(self, lanes: int = 1, lyapunov: bool = False) -> tuple[str, ...]:
+        return ("dp45_run",)
+
     def run(self, system, omega, *, periods, transient, options, initial=None, store=True,
             lyapunov=False, tangents=None, n_poincare=None, progress=None,
             series_periods=None) -> RunResult:
@@ -101,6 +111,7 @@ class Adaptive(Integrator):
             V = np.zeros((ns, 0))
         z = np.concatenate([q0, V.T.ravel()])
         mod, lay = kernels(system)
+        before_first_call(system, self.kernel_entries())
         p = lay.pack(system, float(omega))
         Ms = stats_samples(M)
         K = int(periods if series_periods is None else series_periods)
@@ -116,26 +127,26 @@ class Adaptive(Integrator):
             max_steps = 200_000 * (periods + transient) * system.max_cycles + 1_000_000
         total = int(transient) + int(periods)
         t0 = time.perf_counter()
-        done = 0
-        chunk = 1
+        T = system.period(float(omega))
+        budget = FIRST_SLICE_STEPS
         tfail = 0.0
-        while done < total:
-            stop = min(total, done + chunk)
+        while True:
             ts = time.perf_counter()
             tfail = mod.dp45_run(z, p, int(transient), int(periods), Ms, bool(store), float(rtol),
                                  float(atol), bool(lyapunov), int(max_steps), poinc, grid, stats,
-                                 counters, trace, carry, stop, store_from)
+                                 counters, trace, carry, total, store_from, budget)
             dt = time.perf_counter() - ts
             if counters[4] != 0:
                 break
-            n_done = stop - done
-            done = stop
+            if carry[mod.C_DONE] != 0.0:
+                if progress is not None:
+                    progress(total, total)
+                break
             if progress is not None:
-                progress(done, total)
-            if dt < settings.SLICE_SECONDS:
-                chunk = max(1, min(4 * chunk, int(n_done / max(dt, 1e-6) * settings.SLICE_SECONDS)))
+                progress(min(float(carry[mod.C_T]) / T, total), total)
+            # steps per slice: about SLICE_SECONDS of work, at most four times the last
+            budget = max(1, min(4 * budget, int(budget / max(dt, 1e-9) * settings.SLICE_SECONDS)))
         wall = time.perf_counter() - t0
-        T = system.period(float(omega))
         status = int(counters[4])
         message = ""
         if status == BLOWUP:

@@ -5,8 +5,9 @@ excitations are tabulated at the half steps. Steps that cross |y| = 1 are split 
 (located on the step's cubic Hermite interpolant) and each part is taken in its contact mode,
 which keeps fourth order through the kinks. Lanes run in blocks whose inner loop the compiler
 vectorises across lanes (:mod:`geardyn.numerics.codegen`), the blocks in parallel over the
-cores, and the periods in slices of about :data:`geardyn.settings.SLICE_SECONDS`, so a run
-answers Ctrl-C and SIGTERM within a slice and reports progress.
+cores, and the steps in slices of about :data:`geardyn.settings.SLICE_SECONDS` (a slice may
+end inside a period T), so a run answers Ctrl-C and SIGTERM within a slice and reports
+progress, and a run in slices takes the steps of one run.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from ... import settings
 from ...errors import ConfigError
 from .. import stats_layout as SL
 from ..codegen import BLOCK, Generator
-from ..compiled import kernels
+from ..compiled import before_first_call, kernels
 from ..result import LaneRun
 from . import Capabilities, Integrator, Options, check_common, initial_state
 
@@ -113,6 +114,9 @@ class RK4(Integrator):
             per_lane += 8 * system.n_state * (periods * NT + 1)
         return int(lanes * per_lane)
 
+    def kernel_entries(self, lanes: int = 1, lyapunov: bool = False) -> tuple[str, ...]:
+        return (f"rk4_run_w{BLOCK if lanes >= 4 else 1}{'t' if lyapunov else ''}",)
+
     def run(self, system, omega, *, periods, transient, options, initial=None, store=True,
             lyapunov=False, tangents=None, n_poincare=None, progress=None, series_periods=None):
         if tangents is not None:
@@ -198,27 +202,18 @@ class RK4(Integrator):
         poinc = np.zeros((L, npc, ns))
         trace = np.zeros((L, periods) if tangent else (0, 0))
         run = getattr(mod, f"rk4_run_{suffix}")
+        before_first_call(s0, (f"rk4_run_{suffix}",))
         split = bool(options.split)
         t0 = time.perf_counter()
         run(WKs, TBs, toff, P, Qp, NT, 0, 0, int(transient), int(periods), npc, bool(store),
             series, poinc, trace, split, True, store_from)
         total = int(transient) + int(periods)
-        # periods per slice: grow until a slice takes about SLICE_SECONDS
-        per = 0
-        chunk = 1
-        while per < total:
-            stop = min(total, per + chunk)
-            ts = time.perf_counter()
-            run(WKs, TBs, toff, P, Qp, NT, per, stop, int(transient), int(periods), npc,
+        slices = _slices(total * NT, FIRST_SLICE_STEPS)
+        for s_from, s_to in slices:
+            run(WKs, TBs, toff, P, Qp, NT, s_from, s_to, int(transient), int(periods), npc,
                 bool(store), series, poinc, trace, split, False, store_from)
-            dt = time.perf_counter() - ts
-            done = stop - per
-            per = stop
             if progress is not None:
-                progress(per, total)
-            if dt < settings.SLICE_SECONDS:
-                rate = done / max(dt, 1e-6)
-                chunk = max(1, min(4 * chunk, int(rate * settings.SLICE_SECONDS)))
+                progress(s_to // NT if s_to % NT == 0 else s_to / NT, total)
         wall = time.perf_counter() - t0
         WK = WKs.reshape(nblocks, NR, W).transpose(0, 2, 1).reshape(Lp, NR)[:L]
         alive = WK[:, rows["alive"]] != 0.0
@@ -245,6 +240,27 @@ class RK4(Integrator):
 
 
 _SRC: dict = {}
+
+#: steps of the first slice: the later ones are sized from the time it took
+FIRST_SLICE_STEPS = 256
+
+
+def _slices(n_steps: int, first: int):
+    """(from, to) step ranges covering 0..n_steps, each taking about
+    :data:`geardyn.settings.SLICE_SECONDS` (sized from the time the one before took, at most
+    four times its steps), so a run answers Ctrl-C within a slice however long its period T
+    (a train's T may hold 10^5 mesh cycles). A slice may end inside a period: the kernels go
+    on from there, every step the one of an unsliced run."""
+    pos = 0
+    chunk = max(1, int(first))
+    while pos < n_steps:
+        stop = min(n_steps, pos + chunk)
+        ts = time.perf_counter()
+        yield pos, stop
+        dt = time.perf_counter() - ts
+        done = stop - pos
+        pos = stop
+        chunk = max(1, min(4 * done, int(done / max(dt, 1e-9) * settings.SLICE_SECONDS)))
 
 
 def _rows(system, tangent):
