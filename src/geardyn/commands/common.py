@@ -195,3 +195,56 @@ def param_operating_point(args) -> dict:
         raise ConfigError("--param takes one operating point: --omega W or --speed RPM, "
                           "not both")
     return point
+
+
+# ---- the first run of a gearbox layout: compiling its kernels ---------------------------------
+#: cold compile time of one kernel entry [s] on two shared cores (load 4-9), about
+#: COMPILE_S[kind][0] + COMPILE_S[kind][1] x meshes + COMPILE_S[kind][2] x states, from
+#: measured compiles of the pair (1 mesh, 10 states), the two-stage example (2, 6) and a
+#: three-stage train (3, 12); kind: the adaptive method's entry or an RK4 block kernel
+COMPILE_S = {"dp45": (20.0, 5.0, 1.0), "rk4": (20.0, 20.0, 3.0), "other": (5.0, 0.0, 0.0)}
+
+
+def compile_estimate_s(system, entries) -> float:
+    """About how long compiling the kernel functions ``entries`` of ``system`` takes [s]."""
+    total = 0.0
+    for name in entries:
+        kind = "dp45" if name.startswith("dp45") else "rk4" if name.startswith("rk4") \
+            else "other"
+        a, b, c = COMPILE_S[kind]
+        total += a + b * len(system.meshes) + c * system.n_state
+    return total
+
+
+def compile_message(system, entries) -> str:
+    """The line that says a first run compiles: with the estimate, rounded up."""
+    s = compile_estimate_s(system, entries)
+    about = f"{10 * math.ceil(s / 10):.0f} s" if s < 90 else f"{math.ceil(s / 60):.0f} min"
+    return (f"compiling kernels for this gearbox (first run only): about {about}, more on a "
+            "loaded machine")
+
+
+def _say_compiling(system, entries) -> None:
+    import sys
+    msg = compile_message(system, entries)
+    try:  # above a running progress bar, if any
+        from tqdm import tqdm
+        tqdm.write(msg, file=sys.stderr)
+    except ImportError:
+        print(msg, file=sys.stderr)
+
+
+class compile_notice:
+    """While a command runs: when its integrator is about to compile the kernels of a structure
+    (a first run of this gearbox layout; :func:`geardyn.numerics.compiled.before_first_call`),
+    say so on stderr, once, with an estimate of the time."""
+
+    def __enter__(self):
+        from ..numerics.compiled import set_compile_hook
+        self._old = set_compile_hook(lambda system, entries: _say_compiling(system, entries))
+        return self
+
+    def __exit__(self, *exc):
+        from ..numerics.compiled import set_compile_hook
+        set_compile_hook(self._old)
+        return False

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from .common import compile_notice
+
 
 def port_arg(text: str) -> int:
     try:
@@ -43,7 +45,8 @@ def run(args) -> int:
     require()
     try:
         check_port(args.port)  # before the server and its warm-up
-        serve(model, port=args.port, open_browser=not args.no_browser)
+        with compile_notice():  # the server's runs, on its threads
+            serve(model, port=args.port, open_browser=not args.no_browser)
     except PortInUse as e:
         hint = (f"try --port {e.free}" if e.free is not None else
                 "try --port 0 (any free port)")

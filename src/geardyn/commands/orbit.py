@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .common import (add_operating_point_args, nonnegative_int, operating_point,
+from .common import (add_operating_point_args, compile_notice, nonnegative_int, operating_point,
                      positive_float, positive_int, state_vector)
 
 
@@ -72,7 +72,8 @@ def run(args) -> int:
     from ..continuation import find_orbit
     from ..io import dumps, staged_outputs
     model = load(args.config)
-    orbit = find_orbit(model, **operating_point(args), **shooting_kwargs(args))
+    with compile_notice():
+        orbit = find_orbit(model, **operating_point(args), **shooting_kwargs(args))
     names = ["orbit.json"]
     with staged_outputs(args.out) as stage:
         (stage / "orbit.json").write_text(dumps(orbit.to_dict()))

@@ -6,6 +6,12 @@ system's structure. The source is written to ``$GEARDYN_KERNEL_DIR`` (default
 hash of its own text, and imported from there, so numba's on-disk cache of the compiled
 machine code (``cache=True``) serves every later process. A change to the generator or the
 template changes the text, hence the file: a stale compiled kernel can never be used.
+
+:func:`is_compiled` tells whether the machine code of a structure's kernel entries is already in
+numba's cache (a first run of a new gearbox layout compiles for minutes); the integrators call
+:func:`before_first_call` before they call an entry, which hands the entries not yet compiled
+to the hook an interface sets (:func:`set_compile_hook`), so that it can say so. Nothing here
+prints.
 """
 
 from __future__ import annotations
@@ -22,6 +28,8 @@ from .layout import Layout
 
 _LOCK = threading.Lock()
 _BY_STRUCTURE: dict[str, tuple] = {}
+_COMPILE_HOOK = None
+_CHECKED: set = set()
 
 
 def kernel_dir() -> Path:
@@ -81,3 +89,50 @@ def kernels(system):
             got = (_load(src, digest), Layout(system))
             _BY_STRUCTURE[key] = got
     return got
+
+
+def is_compiled(system, entries) -> bool:
+    """Whether the compiled machine code of the kernel functions ``entries`` (names in the
+    generated module: ``"dp45_run"``, ``"rk4_run_w16"``, ...; see
+    :meth:`geardyn.numerics.integrators.Integrator.kernel_entries`) for ``system``'s structure
+    is at hand: compiled in this process, or in numba's on-disk cache for this very source
+    (``$NUMBA_CACHE_DIR`` or beside the generated file). False means that the first call
+    compiles it (minutes for a train). Generates and imports the module (about a second)."""
+    mod, _ = kernels(system)
+    for name in entries:
+        disp = getattr(mod, name, None)
+        if disp is None:
+            return False
+        if getattr(disp, "overloads", None):
+            continue  # compiled in this process
+        try:  # the cache's index of this function, {} when missing or for another source
+            if not disp._cache._cache_file._load_index():
+                return False
+        except Exception:  # numba without this cache layout: assume a compile
+            return False
+    return True
+
+
+def set_compile_hook(hook):
+    """Set the callable ``hook(system, entries)`` that :func:`before_first_call` calls with the
+    kernel entries about to be compiled (None: no hook). Returns the hook it replaces."""
+    global _COMPILE_HOOK
+    old = _COMPILE_HOOK
+    _COMPILE_HOOK = hook
+    return old
+
+
+def before_first_call(system, entries) -> None:
+    """Called by the integrators before they call the kernel functions ``entries`` of
+    ``system``'s structure: when a hook is set and they are not compiled
+    (:func:`is_compiled`), the hook is told, once per structure and entries in a process."""
+    hook = _COMPILE_HOOK
+    if hook is None:
+        return
+    key = (system.structure_key(), tuple(entries))
+    with _LOCK:
+        if key in _CHECKED:
+            return
+        _CHECKED.add(key)
+    if not is_compiled(system, entries):
+        hook(system, tuple(entries))

@@ -85,6 +85,11 @@ class Integrator:
         """What a run would hold in memory (the stored series dominate) [bytes]."""
         return 0
 
+    def kernel_entries(self, lanes: int = 1, lyapunov: bool = False) -> tuple[str, ...]:
+        """Names of the compiled kernel functions a run of ``lanes`` lanes calls (for
+        :func:`geardyn.numerics.compiled.is_compiled`)."""
+        return ()
+
 
 def get(name) -> Integrator:
     """The integrator called ``name`` (or ``name`` itself if it is an Integrator)."""

@@ -52,6 +52,9 @@ class Scipy(Integrator):
             per += 3 * 8 * system.n_state * (periods * options.samples_per_period + 1)
         return int(lanes * per)
 
+    def kernel_entries(self, lanes: int = 1, lyapunov: bool = False) -> tuple[str, ...]:
+        return ("rhs_mode",)
+
     def run(self, system, omega, *, periods, transient, options, initial=None, store=True,
             lyapunov=False, tangents=None, n_poincare=None, progress=None,
             series_periods=None) -> RunResult:
