@@ -161,17 +161,25 @@ def plan_starts(system, omega, initial, st, key: str = "basin", chunk: int = CHU
     return groups
 
 
-def run_chunks(groups, n_lanes: int, workers=None, scheduler=None, progress=None) -> dict:
+def run_chunks(groups, n_lanes: int, workers=None, scheduler=None, progress=None, *,
+               meta=None, out_dir=None, resume=False) -> dict:
     """Run the chunks (locally in threads / processes, or on a dask.distributed scheduler, by
     the sweep's executors) and gather their lanes in index order: ``poincare`` (L, S, 2 nmesh),
-    ``stats`` (L, nmesh, nstat), ``final`` (L, n_state), ``failed``, ``reason``."""
-    from .sweep.api import _Progress, _run_dask, _run_local
+    ``stats`` (L, nmesh, nstat), ``final`` (L, n_state), ``failed``, ``reason``. With
+    ``out_dir`` (and ``meta``: the plan's ``hash`` and ``summary``) each finished chunk is kept
+    in ``out_dir/chunks`` as the sweeps keep theirs, and with ``resume`` the chunks already
+    there are loaded instead of run (:func:`geardyn.sweep.api.run_plan`)."""
+    from .sweep.api import _Progress, _run_dask, _run_local, run_plan
     results: dict = {}
-    prog = _Progress(progress, n_lanes)
-    if scheduler is not None:
-        _run_dask(groups, results, None, prog, scheduler)
+    if out_dir is not None:
+        results = run_plan(groups, meta, groups[0][0].method, n_lanes, progress=progress,
+                           out_dir=out_dir, resume=resume, scheduler=scheduler,
+                           workers=workers)
+    elif scheduler is not None:
+        _run_dask(groups, results, None, _Progress(progress, n_lanes), scheduler)
     else:
-        _run_local(groups, results, None, prog, workers, groups[0][0].method)
+        _run_local(groups, results, None, _Progress(progress, n_lanes), workers,
+                   groups[0][0].method)
     first = next(iter(results.values()))
     out = {k: np.empty((n_lanes,) + first[k].shape[1:], dtype=first[k].dtype)
            for k in ("poincare", "stats", "final", "failed", "reason")}
@@ -188,6 +196,26 @@ def column_ptp(stats) -> np.ndarray:
     y = stats[:, :, c["y_ptp"]]
     yd = stats[:, :, c["y_dot_max"]] - stats[:, :, c["y_dot_min"]]
     return np.stack([y, yd], axis=2).reshape(stats.shape[0], -1)
+
+
+def plan_meta(model, omega, plane, rng, grid, st, groups) -> dict:
+    """The ``hash`` (of everything that changes a number: the case, the operating point, the
+    plane, range and grid, the integration settings, the chunks, the version) and ``summary``
+    of a basins run, which tag its finished chunks for ``resume``."""
+    import hashlib
+
+    from . import __version__
+    from .model.config import model_to_config
+    desc = {"analysis": "basins",
+            "config": json.dumps(model_to_config(model), sort_keys=True, default=str),
+            "omega": float(omega), "plane": list(plane), "range": [float(v) for v in rng],
+            "grid": list(grid), "settings": {k: (None if isinstance(v, float) and math.isnan(v)
+                                                 else v) for k, v in st.items()},
+            "chunks": [[c.key for c in g] for g in groups], "version": __version__}
+    h = hashlib.sha256(json.dumps(desc, sort_keys=True).encode()).hexdigest()
+    summary = (f"{model.name}: basins at w_bar = {omega:g} in ({plane[0]}, {plane[1]}), "
+               f"{grid[0]} x {grid[1]} starts, {st['method']}, {st['periods']} periods")
+    return {"hash": h, "summary": summary}
 
 
 def grid_starts(system, ia, ib, rng, n, m):
@@ -534,7 +562,8 @@ class Basins:
 def basins(model, *, omega=None, speed=None, plane=None, range=None,  # noqa: A002
            grid=DEFAULT_GRID, periods=DEFAULT_PERIODS, transient=DEFAULT_TRANSIENT,
            samples=None, method="rk4", steps_per_period=D["steps_per_period"], rtol=None,
-           atol=None, workers=None, scheduler=None, progress=None) -> Basins:
+           atol=None, workers=None, scheduler=None, progress=None, out_dir=None,
+           resume=False) -> Basins:
     """Basins of attraction: which attractor each start of a grid of initial states reaches.
 
     Parameters
@@ -565,6 +594,13 @@ def basins(model, *, omega=None, speed=None, plane=None, range=None,  # noqa: A0
         Run the chunks on a dask.distributed cluster (bit-identical to a local run).
     progress : callable(done, total), optional
         Called with the number of finished starts.
+    out_dir : path, optional
+        Keep each finished chunk of starts in ``out_dir/chunks`` as it finishes (as a sweep
+        does; the folder locked meanwhile), so that a stopped run can be resumed.
+    resume : bool
+        Load the finished chunks of the same basins (same case, operating point, plane, range,
+        grid and settings) from ``out_dir/chunks`` and compute only the rest: the same basins
+        as an uninterrupted run.
 
     Returns
     -------
@@ -584,6 +620,8 @@ def basins(model, *, omega=None, speed=None, plane=None, range=None,  # noqa: A0
         _whole("workers", workers, 1)
     if progress is not None and not callable(progress):
         raise ConfigError("progress must be a callable(done, total) or None")
+    if resume and out_dir is None:
+        raise ConfigError("resume needs out_dir (the folder with the finished chunks)")
     total = n * m
     check_memory(memory_estimate(total, system, st["samples"]),
                  f"these basins ({n} x {m} starts, {st['samples']} Poincare samples each)",
@@ -595,8 +633,11 @@ def basins(model, *, omega=None, speed=None, plane=None, range=None,  # noqa: A0
         check_steps(system, op.omega, st["steps_per_period"], op.speed_rpm)
     xs, vs, Q = grid_starts(system, ia, ib, rng, n, m)
     t1 = time.perf_counter()
-    lanes = run_chunks(plan_starts(system, op.omega, Q, st), total, workers, scheduler,
-                       progress)
+    groups = plan_starts(system, op.omega, Q, st)
+    meta = plan_meta(model, op.omega, pl, rng, (n, m), st, groups) if out_dir is not None \
+        else None
+    lanes = run_chunks(groups, total, workers, scheduler, progress, meta=meta, out_dir=out_dir,
+                       resume=resume)
     t2 = time.perf_counter()
     ident = AT.identify(lanes["poincare"], column_ptp(lanes["stats"]), lanes["failed"])
     t3 = time.perf_counter()

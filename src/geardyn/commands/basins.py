@@ -43,6 +43,9 @@ def register(sub) -> None:
     p.add_argument("--rtol", type=positive_float, default=None, help="adaptive rtol")
     p.add_argument("--atol", type=positive_float, default=None, help="adaptive atol [b]")
     add_parallel_args(p)
+    p.add_argument("--resume", action="store_true",
+                   help="reuse the finished chunks of starts in --out (of a stopped run of the "
+                        "same basins) and compute only the missing ones")
     p.add_argument("--out", default="out/basins", help="output folder (default out/basins)")
     p.add_argument("--format", choices=("netcdf", "csv"), default="netcdf",
                    help="data format (default netcdf)")
@@ -63,23 +66,21 @@ def _grid(values):
 def run(args) -> int:
     from .. import load
     from ..basins import DEFAULT_GRID, basins
-    from .sweep import ProgressBar
+    from .sweep import with_progress
     model = load(args.config)
     grid = _grid(args.grid)
     kw = method_options(args)
-    bar = ProgressBar(f"basins {model.name}", unit="start")
-    try:
-        res = basins(model, omega=args.omega, speed=args.speed, plane=args.plane,
-                     range=args.range, grid=DEFAULT_GRID if grid is None else grid,
-                     periods=args.periods, transient=args.transient, samples=args.samples,
-                     method=args.method, workers=args.workers, scheduler=args.scheduler,
-                     progress=bar, **kw)
-    except BaseException:
-        bar.close(clear=True)
-        raise
-    finally:
-        bar.close()
+    res = with_progress(
+        f"basins {model.name}", args.out,
+        lambda bar: basins(model, omega=args.omega, speed=args.speed, plane=args.plane,
+                           range=args.range, grid=DEFAULT_GRID if grid is None else grid,
+                           periods=args.periods, transient=args.transient,
+                           samples=args.samples, method=args.method, workers=args.workers,
+                           scheduler=args.scheduler, progress=bar, out_dir=args.out,
+                           resume=args.resume, **kw), unit="start")
     paths = res.save(args.out, fmt=args.format)
+    from ..sweep.store import remove_finished
+    remove_finished(args.out)  # the chunks served a resume; the basins are written
     for line in res.summary_lines():
         print(line)
     for path in paths:

@@ -5,8 +5,38 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .common import (add_integrator_args, add_operating_point_args, operating_point,
-                     positive_int, state_vector)
+from .common import (add_integrator_args, add_operating_point_args, compile_notice,
+                     operating_point, positive_int, state_vector)
+
+#: the run's progress bar shows only once the run has taken this long [s] (and on a terminal)
+PROGRESS_DELAY_S = 2.0
+
+
+class PeriodsBar:
+    """A tqdm bar over the periods T of one run on stderr (the library prints nothing): the
+    integrator reports the periods done after each compiled slice (about a quarter second,
+    fractions of a period T inside a long one). Shown on a terminal only, and only once the
+    run has taken :data:`PROGRESS_DELAY_S`, so a short run prints no bar."""
+
+    def __init__(self, desc: str):
+        self.desc = desc
+        self.bar = None
+
+    def __call__(self, done, total) -> None:
+        if self.bar is None:
+            from tqdm import tqdm
+            self.bar = tqdm(total=total, desc=self.desc, file=sys.stderr, dynamic_ncols=True,
+                            disable=None, delay=PROGRESS_DELAY_S,
+                            bar_format="{l_bar}{bar}| {n:.2f}/{total_fmt} periods T "
+                                       "[{elapsed}<{remaining}]")
+        self.bar.update(done - self.bar.n)
+
+    def close(self, clear: bool = False) -> None:
+        if self.bar is not None:
+            if clear:
+                self.bar.leave = False
+            self.bar.close()
+            self.bar = None
 
 
 def register(sub) -> None:
@@ -50,11 +80,19 @@ def run(args) -> int:
         from ..errors import ConfigError
         raise ConfigError(f"--mesh: unknown mesh '{args.mesh}' (meshes: "
                           f"{', '.join(model.system.mesh_names)})")
-    resp = simulate(model, **op, periods=args.periods, transient=args.transient,
-                    method=args.method, steps_per_period=args.steps_per_period, rtol=args.rtol,
-                    atol=args.atol, initial=args.initial,
-                    samples_per_period=args.samples_per_period, lyapunov=args.lyapunov,
-                    series_periods=args.series_periods)
+    bar = PeriodsBar(f"simulate {model.name}")
+    try:
+        with compile_notice():
+            resp = simulate(model, **op, periods=args.periods, transient=args.transient,
+                            method=args.method, steps_per_period=args.steps_per_period,
+                            rtol=args.rtol, atol=args.atol, initial=args.initial,
+                            samples_per_period=args.samples_per_period, lyapunov=args.lyapunov,
+                            series_periods=args.series_periods, progress=bar)
+    except BaseException:
+        bar.close(clear=True)
+        raise
+    finally:
+        bar.close()
     paths = resp.save(args.out, fmt=args.format, mesh=args.mesh)
     s = resp.summary
     where = f"w_bar = {resp.omega:.6g}"

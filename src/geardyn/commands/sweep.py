@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ..errors import ConfigError
 from .. import settings
-from .common import (Interrupted, add_parallel_args, finite_float, method_options,
+from .common import (Interrupted, add_parallel_args, compile_notice, finite_float, method_options,
                      nonnegative_int, param_operating_point, positive_int)
 
 #: the default of --steps-per-period (a sweep's)
@@ -156,13 +156,15 @@ def print_summary(ds, paths) -> None:
         print(f"wrote {path}", file=sys.stderr)
 
 
-def with_progress(desc: str, out, call):
-    """``call(progress)`` with a progress bar: the chunked analyses' run (sweep, study, map).
-    Ctrl-C or SIGTERM (geardyn.cli prints the one line) says where the finished chunks are and
-    how to resume, when any finished (a run that finished none leaves no chunks folder)."""
-    bar = ProgressBar(desc)
+def with_progress(desc: str, out, call, unit: str = "point"):
+    """``call(progress)`` with a progress bar: the chunked analyses' run (sweep, study, map,
+    basins). Ctrl-C or SIGTERM (geardyn.cli prints the one line) says where the finished chunks
+    are and how to resume, when any finished (a run that finished none leaves no chunks
+    folder)."""
+    bar = ProgressBar(desc, unit=unit)
     try:
-        return call(bar)
+        with compile_notice():
+            return call(bar)
     except KeyboardInterrupt as e:
         bar.close()
         out = Path(out)

@@ -208,3 +208,20 @@ class ChunkStore:
             if os.path.exists(tmp):
                 os.unlink(tmp)
             raise
+
+
+def remove_finished(out_dir) -> None:
+    """Remove a finished run's chunk store from ``out_dir``: ``chunks/plan.json``, the chunk
+    files and the folder when it is then empty (a run whose result is written and that keeps no
+    chunks, as ``basins`` does). Anything else in the folder is left, and so is a folder whose
+    lock another run holds."""
+    d = Path(out_dir) / CHUNK_DIR
+    if not d.is_dir() or (d / LOCK_FILE).exists():
+        return
+    for f in d.glob("*.npz"):
+        f.unlink(missing_ok=True)
+    (d / "plan.json").unlink(missing_ok=True)
+    try:
+        d.rmdir()
+    except OSError:
+        pass
