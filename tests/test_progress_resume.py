@@ -28,6 +28,33 @@ SDOF = {"k11": 4.0, "k22": 4.0, "k33": 4.0, "k44": 4.0, "xi11": 0.1, "xi22": 0.1
 JUMP = {"nondimensional": SDOF}   # two coexisting period-1 orbits at w_bar = 0.6 (test_basins)
 
 
+def _three_stage() -> dict:
+    """A three-stage hunting-tooth train, 19/61 x 22/67 x 25/73 (a torque order 1 of the
+    input: T = 4087 input revolutions, 77,653 stage-1 mesh cycles)."""
+    gears = [("pinion1", 19, 0.0223, 1.1e-4), ("gear1", 61, 0.0716, 1.1e-2),
+             ("pinion2", 22, 0.0310, 3.3e-4), ("gear2", 67, 0.0944, 2.8e-2),
+             ("pinion3", 25, 0.0400, 1.0e-3), ("gear3", 73, 0.1168, 8.0e-2)]
+    return {
+        "case": {"name": "three-stage"},
+        "train": {"input": "motor", "output": "gear3", "input_torque": 120.0,
+                  "torque_harmonics": [[1.0, 5.0, 0.0]]},
+        "rotor": [{"name": "motor", "inertia": 0.012}],
+        "gear": [{"name": n, "teeth": z, "base_radius": r, "inertia": j} for n, z, r, j in gears],
+        "shaft": [{"name": "input_shaft", "between": ["motor", "pinion1"], "k": 4e4, "c": 4.0},
+                  {"name": "intermediate", "between": ["gear1", "pinion2"], "k": 2.5e5,
+                   "c": 10.0},
+                  {"name": "intermediate2", "between": ["gear2", "pinion3"], "k": 6e5,
+                   "c": 20.0}],
+        "mesh": [{"name": f"stage{i + 1}", "driving": f"pinion{i + 1}", "driven": f"gear{i + 1}",
+                  "km": km, "ka": ka, "c": c, "b": b, "ea": 10e-6}
+                 for i, (km, ka, c, b) in enumerate(((4e8, 5e7, 800.0, 20e-6),
+                                                     (5e8, 6e7, 1100.0, 25e-6),
+                                                     (6e8, 7e7, 1500.0, 30e-6)))]}
+
+
+THREE = _three_stage()
+
+
 def _jump_toml(path):
     path.write_text("[nondimensional]\n" + "".join(f"{k} = {v}\n" for k, v in SDOF.items()))
     return str(path)
@@ -189,9 +216,17 @@ def test_the_estimate_grows_with_the_gearbox():
     from geardyn.commands.common import compile_estimate_s
     pair = geardyn.load("paper").system
     two = geardyn.load("examples/two_stage.toml").system
-    idler = geardyn.load("examples/idler_train.toml").system
-    for s in (pair, two, idler):
-        assert 10 < compile_estimate_s(s, ("dp45_run",)) < 600
-    e = [compile_estimate_s(s, ("rk4_run_w16",)) for s in (two, idler)]
-    assert e[0] < e[1]  # the idler's three meshes and more states
-    assert compile_estimate_s(two, ("rk4_run_w16", "rk4_run_w1t")) > e[0]
+    three = geardyn.load(THREE).system
+    # against the measured cold compiles on an idle machine (CPU time; docstring of
+    # COMPILE_CPU_S): within a factor 1.5
+    for s, entry, measured in ((pair, "dp45_run", 8.4), (two, "dp45_run", 8.3),
+                               (three, "dp45_run", 9.7), (pair, "rk4_run_w16", 23.0),
+                               (three, "rk4_run_w16", 75.0)):
+        e = compile_estimate_s(s, (entry,), load=0.0)
+        assert measured / 1.5 < e < measured * 1.5, (entry, e, measured)
+    # a loaded machine: the compiler gets a share of a core
+    e = compile_estimate_s(two, ("dp45_run",), load=0.0)
+    assert compile_estimate_s(two, ("dp45_run",), load=8.0 * os.cpu_count()) == \
+        pytest.approx(8 * e)
+    assert compile_estimate_s(two, ("rk4_run_w16", "rk4_run_w1t"), load=0.0) > \
+        compile_estimate_s(two, ("rk4_run_w16",), load=0.0)

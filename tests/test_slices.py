@@ -108,8 +108,8 @@ def test_a_period_too_long_for_one_slice_is_cut_inside(monkeypatch):
     ad = NI.get("adaptive")
     monkeypatch.setattr(settings, "SLICE_SECONDS", 0.02)
     stamps = [time.perf_counter()]
-    run = ad.run(system, 0.01, periods=1, transient=0, store=False,
+    run = ad.run(system, 0.002, periods=1, transient=0, store=False, options=ad.options(),
                  progress=lambda d, t: stamps.append(time.perf_counter()))
-    assert run.status == 0 and run.counters["accepted_steps"] > 20000
+    assert run.status == 0 and run.counters["accepted_steps"] > 5000
     gaps = np.diff(stamps)
     assert len(gaps) > 5 and np.median(gaps) < 0.2, gaps

@@ -198,30 +198,44 @@ def param_operating_point(args) -> dict:
 
 
 # ---- the first run of a gearbox layout: compiling its kernels ---------------------------------
-#: cold compile time of one kernel entry [s] on two shared cores (load 4-9), about
-#: COMPILE_S[kind][0] + COMPILE_S[kind][1] x meshes + COMPILE_S[kind][2] x states, from
-#: measured compiles of the pair (1 mesh, 10 states), the two-stage example (2, 6) and a
-#: three-stage train (3, 12); kind: the adaptive method's entry or an RK4 block kernel
-COMPILE_S = {"dp45": (20.0, 5.0, 1.0), "rk4": (20.0, 20.0, 3.0), "other": (5.0, 0.0, 0.0)}
+#: CPU time of compiling one kernel entry of a structure [s], about
+#: COMPILE_CPU_S[kind][0] + COMPILE_CPU_S[kind][1] x meshes + COMPILE_CPU_S[kind][2] x meshes x
+#: states, from cold compiles (empty numba cache) of the pair (1 mesh, 10 states), the two-stage
+#: example (2, 8) and a three-stage train (3, 12): the adaptive method's dp45_run 8.4, 8.3 and
+#: 9.7 s; an RK4 block kernel (rk4_run_w16) 23 s for the pair, about 75 s for the three-stage
+#: train (its straight-line code grows with the meshes times the states; with the tangent map,
+#: half as much again)
+COMPILE_CPU_S = {"dp45": (7.0, 0.5, 0.03), "rk4": (3.0, 0.0, 2.0), "other": (2.0, 0.0, 0.0)}
 
 
-def compile_estimate_s(system, entries) -> float:
-    """About how long compiling the kernel functions ``entries`` of ``system`` takes [s]."""
-    total = 0.0
+def compile_estimate_s(system, entries, load: float | None = None) -> float:
+    """About how long compiling the kernel functions ``entries`` of ``system`` takes [s]: their
+    CPU time (:data:`COMPILE_CPU_S`) times the share of a core the compiler gets when the
+    machine's ``load`` (default: its 1-minute load average) exceeds its cores."""
+    import os
+    cpu = 0.0
+    m, n = len(system.meshes), system.n_state
     for name in entries:
         kind = "dp45" if name.startswith("dp45") else "rk4" if name.startswith("rk4") \
             else "other"
-        a, b, c = COMPILE_S[kind]
-        total += a + b * len(system.meshes) + c * system.n_state
-    return total
+        a, b, c = COMPILE_CPU_S[kind]
+        # an RK4 kernel with the tangent map (rk4_run_w1t, ...) carries the variational steps too
+        cpu += (a + b * m + c * m * n) * (1.5 if kind == "rk4" and name.endswith("t") else 1.0)
+    if load is None:
+        try:
+            load = os.getloadavg()[0]
+        except (AttributeError, OSError):
+            load = 0.0
+    return cpu * max(1.0, load / (os.cpu_count() or 1))
 
 
 def compile_message(system, entries) -> str:
     """The line that says a first run compiles: with the estimate, rounded up."""
     s = compile_estimate_s(system, entries)
     about = f"{10 * math.ceil(s / 10):.0f} s" if s < 90 else f"{math.ceil(s / 60):.0f} min"
-    return (f"compiling kernels for this gearbox (first run only): about {about}, more on a "
-            "loaded machine")
+    return (f"compiling kernels for this gearbox (first run only): about {about} "
+            f"({len(system.meshes)} mesh{'es' if len(system.meshes) != 1 else ''}, "
+            f"{system.n_state} states, at this machine's load)")
 
 
 def _say_compiling(system, entries) -> None:
