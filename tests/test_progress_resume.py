@@ -62,7 +62,9 @@ def _jump_toml(path):
 
 # ---- simulate's progress -----------------------------------------------------------------
 def test_simulate_reports_the_periods_done_within_a_period(monkeypatch):
-    monkeypatch.setattr(settings, "SLICE_SECONDS", 1e-4)
+    from geardyn.numerics.integrators import adaptive
+    monkeypatch.setattr(adaptive, "FIRST_SLICE_STEPS", 10)
+    monkeypatch.setattr(settings, "SLICE_SECONDS", 1e-6)
     seen = []
     r = geardyn.simulate("paper", omega=1.2, periods=3, transient=2, lyapunov=False,
                          progress=lambda d, t: seen.append((d, t)))
