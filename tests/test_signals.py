@@ -139,9 +139,9 @@ LONG_RUNS = [
                   "100000000"], signal.SIGINT, 130, "interrupted", id="simulate-rk4-SIGINT"),
     pytest.param(["sweep", "paper", "--omega", "1", "2", "2", "--periods", "100000000"],
                  signal.SIGTERM, 143, "terminated", id="sweep-SIGTERM"),
-    # one period T of millions of steps (as a hunting-tooth train's T of 10^5 mesh cycles):
+    # one period T of 3e7 steps, a minute (as a hunting-tooth train's T of 10^5 mesh cycles):
     # the slices end inside it
-    pytest.param(["simulate", "paper", "--omega", "1e-5", "--transient", "1000"],
+    pytest.param(["simulate", "paper", "--omega", "1e-7", "--transient", "1000"],
                  signal.SIGINT, 130, "interrupted", id="simulate-adaptive-long-period-SIGINT"),
     pytest.param(["simulate", "paper", "--omega", "1.2", "--transient", "100000000"],
                  signal.SIGTERM, 143, "terminated", id="simulate-adaptive-SIGTERM",
