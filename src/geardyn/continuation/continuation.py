@@ -39,7 +39,7 @@ from ..errors import ConfigError, GeardynError, IntegrationError
 from ..model.config import model_with_param, numeric_keys
 from ..model.operating_point import OperatingPoint, model_at, param_units
 from ..model.params import Model
-from .engine import Engine, Point, Residual
+from .engine import STOPPED_SHORT, Engine, Point, Residual, TraceProgress
 from .floquet import (
     TAU_NOISE,
     bifurcation_tests,
@@ -95,6 +95,14 @@ def _grazing_of(kind: str) -> tuple[int, str] | None:
     return int(mi), flank
 #: branch switching: the amplitude of the first step along the critical eigenvector [b]
 DEFAULT_SWITCH_AMPLITUDE = 1e-2
+#: dense bifurcations near a grazing (:func:`group_bifurcations`): consecutive located points
+#: of a branch each within this fraction of the requested range of the one before ...
+GROUP_FRACTION = 0.01
+#: ... form a group when the run holds a grazing and at least this many other points
+GROUP_MIN_POINTS = 3
+
+_PLURAL = {"fold": "folds", "period-doubling": "period doublings",
+           "neimark-sacker": "Neimark-Sacker points", "branch-point": "branch points"}
 
 
 # ---- the continuation parameter ----------------------------------------------------------------
@@ -193,6 +201,59 @@ def make_parameter(model: Model, name: str, start: float, stop: float,
                      None if at_speed is None else float(at_speed))
 
 
+@dataclass(frozen=True)
+class ContinuationProgress:
+    """Where a continuation is, as the ``progress`` callback of :func:`continue_orbit`,
+    :func:`switch_branch` and :func:`follow_period_doublings` gets it (the library prints
+    nothing; a command shows it).
+
+    Attributes
+    ----------
+    branch, period : int
+        The branch being followed (0: the continued one) and its n.
+    parameter, unit : str
+    start, stop : float
+        The requested range [unit].
+    value : float
+        The parameter at the branch's last point [unit].
+    points : int
+        Points of the branch so far (0 while the first orbit is sought).
+    step : float
+        The arclength step tried next, in the norm of (q [b], s).
+    failures : int
+        Corrector failures so far (each halves the step).
+    """
+
+    branch: int
+    period: int
+    parameter: str
+    unit: str
+    start: float
+    stop: float
+    value: float
+    points: int
+    step: float
+    failures: int
+
+    @property
+    def fraction(self) -> float:
+        """The share of the requested range from its start to ``value``, in [0, 1]."""
+        return min(1.0, max(0.0, (self.value - self.start) / (self.stop - self.start)))
+
+
+def _engine_progress(progress, par: Parameter, branch_id: int, period: int):
+    """The engine's ``progress(TraceProgress)`` as ``progress(ContinuationProgress)`` (None
+    for none)."""
+    if progress is None:
+        return None
+
+    def report(tp):
+        progress(ContinuationProgress(branch_id, period, par.name, par.unit, par.start,
+                                      par.stop, par.value(tp.s), tp.points, tp.step,
+                                      tp.failures))
+    return report
+
+
 # ---- points and branches ------------------------------------------------------------------------
 @dataclass
 class BifurcationPoint:
@@ -276,6 +337,110 @@ class BifurcationPoint:
 
 
 @dataclass
+class BifurcationGroup:
+    """Dense bifurcation points next to a grazing (:func:`group_bifurcations`): where a mesh
+    starts to lose contact (or to touch its back flank) the orbit is non-smooth, its
+    multipliers change abruptly and the test functions change sign many times within a small
+    range; these points mark one non-smooth transition, not separate bifurcations to read one
+    by one.
+
+    Attributes
+    ----------
+    points : list of BifurcationPoint
+        The folds, period doublings, ... of the group, in branch order.
+    grazings : list of BifurcationPoint
+        The grazings among them (at least one).
+    after : bool
+        Every point of ``points`` comes after the first grazing along the branch.
+    parameter, unit : str
+    """
+
+    points: list
+    grazings: list
+    after: bool
+    parameter: str = "omega"
+    unit: str = "-"
+
+    @property
+    def counts(self) -> dict:
+        """Points per kind, in the order they first occur."""
+        out = {}
+        for b in self.points:
+            out[b.kind] = out.get(b.kind, 0) + 1
+        return out
+
+    @property
+    def low(self) -> float:
+        return min(b.value for b in self.points)
+
+    @property
+    def high(self) -> float:
+        return max(b.value for b in self.points)
+
+    def describe(self) -> str:
+        """One line: how many points of which kinds, between which values, by which grazing,
+        and what they mean together."""
+        unit = "" if self.unit in ("-", "") else f" {self.unit}"
+        parts = [f"{n} {_PLURAL.get(k, k + ' points') if n > 1 else k.replace('-', ' ')}"
+                 for k, n in self.counts.items()]
+        what = parts[0] if len(parts) == 1 else ", ".join(parts[:-1]) + " and " + parts[-1]
+        if len(parts) > 1:
+            what += f" ({len(self.points)} points)"
+        where = "after" if self.after else "around"
+        g = self.grazings[0]
+        mesh = f" of mesh {g.mesh}" if g.mesh else ""
+        flank = ("drive flank: contact loss and impacts begin" if g.flank == "drive"
+                 else "back flank: back-flank impacts begin")
+        more = "" if len(self.grazings) == 1 else \
+            f" ({len(self.grazings) - 1} more grazing{'s' if len(self.grazings) > 2 else ''} " \
+            "among them)"
+        return (f"{what} between {self.low:.6g} and {self.high:.6g}{unit}, {where} the grazing"
+                f"{mesh} at {g.value:.6g}{unit} ({flank}){more}: the branch is non-smooth "
+                "there, its multipliers change abruptly, and these points mark that one "
+                "non-smooth transition rather than separate bifurcations")
+
+    def to_dict(self) -> dict:
+        g = self.grazings[0]
+        return {"count": len(self.points), "kinds": self.counts, "from": self.low,
+                "to": self.high, "indices": [b.index for b in self.points],
+                "grazing": {"value": g.value, "mesh": g.mesh, "flank": g.flank,
+                            "index": g.index},
+                "grazings": len(self.grazings), "after": self.after,
+                "summary": self.describe()}
+
+
+def group_bifurcations(bifurcations, span: float, *, fraction: float = GROUP_FRACTION,
+                       min_points: int = GROUP_MIN_POINTS, parameter: str = "omega",
+                       unit: str = "-") -> list[BifurcationGroup]:
+    """The dense bifurcation points next to grazings, of one branch's located points in
+    branch order.
+
+    The rule: the points are cut into runs of consecutive points (along the branch) each at
+    most ``fraction`` x |``span``| (the requested range) in the parameter from the one before;
+    a run that holds a grazing and at least ``min_points`` points of other kinds is a group
+    (:class:`BifurcationGroup`). Isolated points, and dense runs with no grazing, are not
+    grouped."""
+    gap = fraction * abs(float(span))
+    runs, run = [], []
+    for b in bifurcations:
+        if run and abs(b.value - run[-1].value) > gap:
+            runs.append(run)
+            run = []
+        run.append(b)
+    if run:
+        runs.append(run)
+    groups = []
+    for run in runs:
+        graz = [b for b in run if b.kind == "grazing"]
+        other = [b for b in run if b.kind != "grazing"]
+        if graz and len(other) >= min_points:
+            first = run.index(graz[0])
+            after = all(run.index(b) > first for b in other)
+            groups.append(BifurcationGroup(other, graz, after, parameter, unit))
+    return groups
+
+
+@dataclass
 class Branch:
     """A branch of period-n orbits against a parameter.
 
@@ -306,6 +471,11 @@ class Branch:
         :func:`continue_orbit` refuses a start on an orbit of lower period, and
         :func:`switch_branch` starts only on orbits of period 2n).
     stop_reason : str
+    stop_kind : str
+        How it ended: ``end`` or ``start`` (it left the range there), ``closed``,
+        ``rejoined`` (a period-doubled branch met its parent again): :attr:`complete`; or
+        ``min_step`` (the corrector failed down to the smallest step) or ``max_points``: it
+        stopped short (:meth:`stop_line` says where and why).
 
     Notes
     -----
@@ -337,6 +507,7 @@ class Branch:
     parent: dict | None = None
     minimal_period: int | None = None
     mesh_y: dict | None = None
+    stop_kind: str = ""
     _par: Parameter | None = field(default=None, repr=False)
     _points: list | None = field(default=None, repr=False)
 
@@ -346,6 +517,49 @@ class Branch:
     @property
     def spectral_radius(self) -> np.ndarray:
         return np.max(np.abs(self.multipliers), axis=1)
+
+    @property
+    def complete(self) -> bool:
+        """Whether the branch ended where it should (it left the range, closed on itself or
+        rejoined its parent), not stopped short by the corrector or by ``max_points``
+        (:data:`~.engine.STOPPED_SHORT`)."""
+        return self.stop_kind not in STOPPED_SHORT
+
+    def _range(self) -> tuple[float, float]:
+        o = self.options
+        return float(o["start"]), float(o["stop"])
+
+    def stop_line(self) -> str | None:
+        """Where and why a branch stopped short, in one line (None for a complete branch):
+        ``stopped at X of the requested A-B because Z``."""
+        if self.complete or not len(self):
+            return None  # (an empty branch has no point to stop at)
+        a, b = self._range()
+        unit = "" if self.unit in ("-", "") else f" {self.unit}"
+        name = {"omega": "w_bar = "}.get(self.parameter, "")
+        if self.parameter not in ("omega", "speed"):
+            name = f"{self.parameter} = "
+        last = float(self.values[-1])
+        # the furthest the branch got towards the end of the range
+        far = float(self.values.max() if b > a else self.values.min())
+        furthest = "" if abs(far - last) <= 1e-9 * abs(b - a) else \
+            f" (furthest {far:.8g}{unit})"
+        if self.stop_kind == "min_step":
+            why = (f"the corrector did not converge with the step down to min_step = "
+                   f"{self.options['min_step']:g}")
+        else:
+            why = f"the branch reached max_points = {self.options.get('max_points', len(self))}"
+        return (f"stopped at {name}{last:.8g}{unit}{furthest} of the requested {a:g}-{b:g}"
+                f"{unit} because {why}")
+
+    def bifurcation_groups(self, fraction: float = GROUP_FRACTION,
+                           min_points: int = GROUP_MIN_POINTS) -> list[BifurcationGroup]:
+        """The dense bifurcation points next to grazings (:func:`group_bifurcations`, over
+        the requested range)."""
+        a, b = self._range()
+        return group_bifurcations(self.bifurcations, b - a, fraction=fraction,
+                                  min_points=min_points, parameter=self.parameter,
+                                  unit=self.unit)
 
     def _model_at(self, value: float) -> Model:
         return self.model if self.parameter in ("omega", "speed") else \
@@ -386,6 +600,9 @@ class Branch:
         return {"parameter": self.parameter, "unit": self.unit, "period": self.period,
                 "minimal_period": self.minimal_period, "branch": self.branch_id,
                 "points": len(self), "stop_reason": self.stop_reason,
+                "stop_kind": self.stop_kind, "complete": self.complete,
+                "stopped": self.stop_line(),
+                "bifurcation_groups": [g.to_dict() for g in self.bifurcation_groups()],
                 "parent": self.parent, "options": self.options, "counters": self.counters,
                 "wall_time_s": self.wall_time_s,
                 "bifurcations": [b.to_dict(self.parameter) for b in self.bifurcations]}
@@ -469,17 +686,19 @@ class BranchSet(SavedResult):
         return [b for br in self.branches for b in br.bifurcations]
 
     def with_sweep(self, points: int = 60, transient: int = 300, periods: int = 16,
-                   rtol: float = 1e-9, atol: float = 1e-12) -> BranchSet:
+                   rtol: float = 1e-9, atol: float = 1e-12, progress=None) -> BranchSet:
         """The same branches with an up/down sweep of ``points`` values over the main branch's
         range (:func:`~geardyn.continuation.sweeps.project_sweep`: ``transient`` and ``periods``
-        mesh periods per value); ``points = 0``: without a sweep."""
+        mesh periods per value); ``points = 0``: without a sweep. ``progress(done, total)``:
+        the sweep's (:func:`geardyn.sweep`)."""
         if not (isinstance(points, (int, np.integer)) and points >= 0):
             raise ConfigError(f"sweep points must be a whole number >= 0, got {points!r}")
         if points == 0:
             return replace(self, sweep=None)
         from .sweeps import project_sweep
         return replace(self, sweep=project_sweep(self.model, self.main._par, int(points),
-                                                 transient, periods, rtol, atol))
+                                                 transient, periods, rtol, atol,
+                                                 progress=progress))
 
     # ---- the results' protocol ----
     def to_xarray(self):
@@ -712,7 +931,8 @@ def _build_branch(eng: Engine, model, pts, stop, wall, opts, branch_id=0, parent
         y_max=np.array([s["y_max"] for s in stats]), y_min=np.array([s["y_min"] for s in stats]),
         y_rms=np.array([s["y_rms"] for s in stats]),
         stable=np.array([res.stable(p) for p in pts], dtype=bool), multipliers=lam, kind=kinds,
-        arclength=arc, bifurcations=bifs, stop_reason=stop, options=opts,
+        arclength=arc, bifurcations=bifs, stop_reason=stop, stop_kind=eng.stop_kind,
+        options=opts,
         mesh_y=None if names is None else {
             name: {k: v[:, mi] for k, v in mesh_y.items()} for mi, name in enumerate(names)},
         counters={"map_evaluations": res.evaluations,
@@ -748,7 +968,7 @@ def continue_orbit(model, *, omega=None, speed=None, param=None, at_omega=None, 
                    rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL,
                    tol: float = DEFAULT_TOL, fd_step: float = DEFAULT_FD_STEP,
                    max_angle_deg: float = DEFAULT_MAX_ANGLE_DEG, locate: bool = True,
-                   samples_per_period: int = DEFAULT_SAMPLES) -> Branch:
+                   samples_per_period: int = DEFAULT_SAMPLES, progress=None) -> Branch:
     """Continue a branch of period-n orbits by pseudo-arclength, from start to stop.
 
     Parameters
@@ -783,11 +1003,16 @@ def continue_orbit(model, *, omega=None, speed=None, param=None, at_omega=None, 
         Largest turn of the tangent between two points before the step is halved.
     locate : bool
         Locate the bifurcation points (otherwise only detect them at the next point).
+    progress : callable(ContinuationProgress), optional
+        Called while the first orbit is sought (``points`` 0), after every accepted point and
+        after every failed corrector (:class:`ContinuationProgress`: the parameter reached of
+        the range, the points, the step).
 
     Returns
     -------
     Branch
-        The period-doubled branches from its period-doubling points:
+        ``stop_kind``, ``complete`` and :meth:`Branch.stop_line` say whether it reached the
+        end of the range. The period-doubled branches from its period-doubling points:
         :func:`follow_period_doublings`.
     """
     t0 = time.perf_counter()
@@ -816,6 +1041,10 @@ def continue_orbit(model, *, omega=None, speed=None, param=None, at_omega=None, 
     res = ShootingResidual(par, period, rtol, atol, tol, fd_step, samples_per_period)
     eng = Engine(res, min_step=min_step, max_step=max_step, max_param_step=max_param_step,
                  max_angle_deg=max_angle_deg, max_points=max_points, locate=locate)
+    report = _engine_progress(progress, par, 0, period)
+    ds0 = initial_step if initial_step is not None else 0.5 * max_param_step
+    if report is not None:  # the first orbit (a transient, then Newton) can take a while
+        report(TraceProgress(0, 0.0, ds0, 0))
     sys0, w0, _ = par.system(par.start)
     q0 = initial_guess(model, w0, period, guess, transient, rtol, atol, system=sys0)
     first = eng.solve_fixed(q0, 0.0)
@@ -833,11 +1062,10 @@ def continue_orbit(model, *, omega=None, speed=None, param=None, at_omega=None, 
             f"period-{d} orbit (minimal period {d}: it repeats after {d} mesh "
             f"period{'s' if d > 1 else ''}); continue with period {d}, or start on a "
             f"period-{period} orbit (a guess from a period-{period} response)")
-    ds0 = initial_step if initial_step is not None else 0.5 * max_param_step
-    pts, stop = eng.trace(first, ds0)
+    pts, stop = eng.trace(first, ds0, progress=report)
     opts = {"method": "pseudo-arclength continuation, shooting on the period-n map",
             "rtol": rtol, "atol": atol, "tol": tol, "max_step": max_step, "min_step": min_step,
-            "max_param_step": max_param_step,
+            "max_param_step": max_param_step, "max_points": max_points,
             "fd_step": fd_step, "max_angle_deg": max_angle_deg,
             "samples_per_period": samples_per_period, "parameter_derivative":
             "forward finite difference in the normalised parameter",
@@ -851,7 +1079,8 @@ def continue_orbit(model, *, omega=None, speed=None, param=None, at_omega=None, 
 def switch_branch(branch: Branch, bifurcation: BifurcationPoint | int, *,
                   amplitude: float = DEFAULT_SWITCH_AMPLITUDE,
                   max_step: float | None = None, min_step: float | None = None,
-                  max_points: int | None = None, branch_id: int | None = None) -> Branch:
+                  max_points: int | None = None, branch_id: int | None = None,
+                  progress=None) -> Branch:
     """Start the period-2n branch at a period-doubling point of a period-n branch.
 
     At the period-doubling point q* the monodromy M has the multiplier -1 with eigenvector v;
@@ -861,7 +1090,7 @@ def switch_branch(branch: Branch, bifurcation: BifurcationPoint | int, *,
     same orbit shifted by n periods, so one way suffices). Returns the period-2n Branch: it
     starts at the period-doubling point (``values[0]``, ``states[0]``) and ends where it leaves
     the parameter range, meets the period-n branch again at another period-doubling point, or
-    reaches ``max_points``.
+    reaches ``max_points``. ``progress``: as in :func:`continue_orbit`.
     """
     if isinstance(bifurcation, (int, np.integer)):
         bifurcation = branch.bifurcations[int(bifurcation)]
@@ -916,10 +1145,14 @@ def switch_branch(branch: Branch, bifurcation: BifurcationPoint | int, *,
                             f"{par.name} = {par.value(c.s):.8g}")
         return None
 
-    pts, stop = eng.trace(first, 0.5 * o["max_param_step"], stop_check=rejoined)
+    pts, stop = eng.trace(first, 0.5 * o["max_param_step"], stop_check=rejoined,
+                          progress=_engine_progress(progress, par, bid, 2 * n))
+    if eng.stop_kind == "check":
+        eng.stop_kind = "rejoined"
     pts = [start] + pts
     opts = dict(o)
     opts["switched_amplitude"] = amplitude
+    opts["max_points"] = max_points
     br = _build_branch(eng, branch.model, pts, stop, time.perf_counter() - t0, opts,
                        branch_id=bid, parent=parent)
     br.minimal_period = 2 * n  # the first corrected point's, checked above
@@ -952,7 +1185,7 @@ def _rejoins(branch: Branch, bif: BifurcationPoint) -> bool:
 def follow_period_doublings(branch: Branch, depth: int = 1, *,
                             amplitude: float = DEFAULT_SWITCH_AMPLITUDE,
                             max_step: float | None = None, min_step: float | None = None,
-                            max_points: int | None = None) -> BranchSet:
+                            max_points: int | None = None, progress=None) -> BranchSet:
     """The branch and the period-doubled branches from its period-doubling points.
 
     At each period-doubling point of ``branch`` (in branch order) :func:`switch_branch` starts
@@ -970,6 +1203,8 @@ def follow_period_doublings(branch: Branch, depth: int = 1, *,
         Generations of period doubling to follow (1: the period-2n branches).
     amplitude, max_step, min_step, max_points :
         Of each :func:`switch_branch` (default: the parent branch's settings, max_points 3000).
+    progress : callable(ContinuationProgress), optional
+        Of each :func:`switch_branch` (``branch`` says which).
 
     Returns
     -------
@@ -1000,7 +1235,8 @@ def follow_period_doublings(branch: Branch, depth: int = 1, *,
                 try:
                     child = switch_branch(parent, bif, amplitude=amplitude, max_step=max_step,
                                           min_step=min_step, max_points=max_points,
-                                          branch_id=branch.branch_id + len(branches))
+                                          branch_id=branch.branch_id + len(branches),
+                                          progress=progress)
                 except GeardynError as e:
                     notes.append(str(e))
                     continue

@@ -21,7 +21,10 @@ every residual (Keller's pseudo-arclength method):
   ``max_param_step``;
 * the branch ends where it leaves s in [0, 1] (the last point solved at exactly the end value by
   Newton at the fixed parameter), closes on itself, reaches ``max_points``, the step falls below
-  ``min_step``, or a ``stop_check`` says so;
+  ``min_step``, or a ``stop_check`` says so; :attr:`Engine.stop_kind` says which (the first
+  three end a complete branch, the next two stop it short: :data:`STOPPED_SHORT`);
+* progress: an optional ``progress(TraceProgress)`` after every accepted point and every failed
+  corrector (the points so far, the last point's s, the next step, the failures);
 * bifurcations: between consecutive points the residual's :meth:`Residual.detect` names what
   lies between them by sign changes of its test functions (a fold: the s-component of the
   tangent, for every residual); each is located by the Illinois-modified regula falsi on the
@@ -47,6 +50,9 @@ from ..errors import GeardynError
 TAU_NOISE = 1e-7
 #: regula-falsi iterations at most when a bifurcation is located
 LOCATE_ITER = 30
+#: :attr:`Engine.stop_kind` of a branch that ended before it left the range or closed: the
+#: corrector failed down to the smallest step, or the branch reached max_points
+STOPPED_SHORT = ("min_step", "max_points")
 
 
 def solve_or_lstsq(A, b) -> np.ndarray:
@@ -201,6 +207,18 @@ def illinois_on_step(evaluate, h_b: float, g_lo: float, g_hi: float, *, max_iter
     return best
 
 
+@dataclass(frozen=True)
+class TraceProgress:
+    """Where :meth:`Engine.trace` is, as its ``progress`` callback gets it: the points of the
+    branch so far (located bifurcations included), the normalised parameter s of the last one,
+    the arclength step tried next and the corrector failures so far."""
+
+    points: int
+    s: float
+    step: float
+    failures: int
+
+
 def _angle_cos(a, b) -> float:
     return float(a @ b / (np.linalg.norm(a) * np.linalg.norm(b)))
 
@@ -235,6 +253,10 @@ class Engine:
         self.max_points = int(max_points)
         self.detect, self.locate = bool(detect), bool(locate)
         self.corrector_failures = 0
+        #: how the last :meth:`trace` ended: ``end`` / ``start`` (it left the range at s = 1 /
+        #: s = 0), ``closed`` (back at its first point), ``check`` (``stop_check``),
+        #: ``max_points`` or ``min_step`` (stopped short, :data:`STOPPED_SHORT`)
+        self.stop_kind = ""
 
     # ---- points ----
     @staticmethod
@@ -306,11 +328,15 @@ class Engine:
         return None
 
     # ---- the loop ----
-    def trace(self, first: Point, ds0: float, s_bounds=(0.0, 1.0), stop_check=None):
-        """Follow the branch from ``first`` along its tangent. Returns (points, stop reason).
+    def trace(self, first: Point, ds0: float, s_bounds=(0.0, 1.0), stop_check=None,
+              progress=None):
+        """Follow the branch from ``first`` along its tangent. Returns (points, stop reason);
+        :attr:`stop_kind` says how it ended.
 
         ``stop_check(points, n_before)``, called after each accepted step with the number of
-        points before it, returns a reason to stop (the points may be trimmed) or None."""
+        points before it, returns a reason to stop (the points may be trimmed) or None.
+        ``progress(TraceProgress)`` is called at the start, after each accepted step and after
+        each failed corrector (the library prints nothing itself)."""
         res_ = self.residual
         pts = [first]
         ds = ds0
@@ -319,6 +345,13 @@ class Engine:
         cmin = math.cos(math.radians(self.max_angle_deg))
         lo, hi = s_bounds
         stop = f"reached max_points = {self.max_points}"
+        self.stop_kind = "max_points"
+
+        def report(step):
+            if progress is not None:
+                progress(TraceProgress(len(pts), pts[-1].s, float(step), self.corrector_failures))
+
+        report(ds)
         while len(pts) < self.max_points:
             a = pts[-1]
             # at most max_param_step of the (normalised) parameter per step
@@ -334,9 +367,11 @@ class Engine:
             if bad:
                 self.corrector_failures += 1
                 ds *= 0.5
+                report(ds)
                 if ds < ds_min:
                     stop = (f"step size fell below min_step = {ds_min:g} at "
                             f"{res_.where(a.s)} (the corrector did not converge)")
+                    self.stop_kind = "min_step"
                     break
                 continue
             if not (lo <= b.s <= hi):
@@ -349,6 +384,8 @@ class Engine:
                     self._append(pts, end, (sb - a.s) / a.tangent[-1]
                                  if a.tangent[-1] != 0 else ds)
                 stop = f"left the range at {res_.where(sb)}"
+                self.stop_kind = "end" if sb == hi else "start"
+                report(ds)
                 break
             n_before = len(pts)
             self._append(pts, b, ds)
@@ -356,6 +393,8 @@ class Engine:
                 why = stop_check(pts, n_before)
                 if why:
                     stop = why
+                    self.stop_kind = "check"
+                    report(ds)
                     break
             travelled += float(np.linalg.norm(b.u - a.u))
             if travelled > 10 * ds_max and len(pts) > 10 and \
@@ -363,11 +402,14 @@ class Engine:
                     float(b.tangent @ first.tangent) > 0:
                 stop = (f"closed loop: back at the first point after {len(pts)} points "
                         f"({res_.where(b.s)})")
+                self.stop_kind = "closed"
+                report(ds)
                 break
             if b.iterations <= res_.fast_iterations:
                 ds = min(1.5 * ds, ds_max)
             elif b.iterations >= res_.slow_iterations:
                 ds = max(0.7 * ds, ds_min)
+            report(ds)
         return pts, stop
 
     # ---- bifurcations ----

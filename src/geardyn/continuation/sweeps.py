@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..sweep.dataset import train_meshes
 from .continuation import Parameter
 
 DIRECTIONS = ("up", "down")
@@ -38,12 +39,18 @@ class SweepResult:
     options: dict
     wall_time_s: float
     source: str = "geardyn.sweep"
+    #: a train's every mesh: ``{mesh: {"y_max": (2, n), "y_min": ..., "y_rms": ...}}`` (None
+    #: for a pair; ``y_max`` ... above are the reference mesh's)
+    mesh_y: dict | None = None
 
     def to_xarray(self):
         import xarray as xr
         pn = {"direction": list(DIRECTIONS), "value": self.values}
         data = {q: (("direction", "value"), getattr(self, q), {"units": "b"})
                 for q in ("y_max", "y_min", "y_rms")}
+        for mesh, ys in (self.mesh_y or {}).items():  # a train: every mesh's
+            for q, v in ys.items():
+                data[f"{q}_{mesh}"] = (("direction", "value"), v, {"units": "b", "mesh": mesh})
         data["period"] = (("direction", "value"), self.period,
                           {"long_name": "period of the steady state (0: not periodic)"})
         data["poincare_y"] = (("direction", "value", "sample"), self.poincare[..., 8],
@@ -71,19 +78,22 @@ def _from_project_sweep(ds, par: Parameter, flip: bool) -> SweepResult:
     period[period < 0] = 0  # geardyn.sweep: -1 = no period found
     final = np.full((2, values.size, 10), np.nan)
     final[..., 8:10] = poinc[:, :, -1, 8:10]
+    meshes = train_meshes(ds, "y_max")
+    mesh_y = {m: {k: arr(f"{k}_{m}").astype(float) for k in ("y_max", "y_min", "y_rms")}
+              for m in meshes} or None
     return SweepResult(parameter=par.name, unit=par.unit, values=values,
                        omega=np.array([par.system(v)[1] for v in values]),
                        y_max=arr("y_max").astype(float), y_min=arr("y_min").astype(float),
                        y_rms=arr("y_rms").astype(float), period=period, final=final,
                        poincare=poinc, options=dict(ds.attrs), wall_time_s=0.0,
-                       source="geardyn.sweep")
+                       source="geardyn.sweep", mesh_y=mesh_y)
 
 
 def project_sweep(model, par: Parameter, points: int, transient: int, periods: int,
-                  rtol: float = 1e-9, atol: float = 1e-12) -> SweepResult:
+                  rtol: float = 1e-9, atol: float = 1e-12, progress=None) -> SweepResult:
     """An up/down sweep over ``par``'s range by :func:`geardyn.sweep` (adaptive method), as a
     :class:`SweepResult` ordered from ``par.start`` to ``par.stop`` (see the module
-    docstring). Errors of :func:`geardyn.sweep` propagate."""
+    docstring). Errors of :func:`geardyn.sweep` propagate; ``progress(done, total)`` is its."""
     from ..sweep import sweep
     lo, hi = sorted((par.start, par.stop))
     if par.name in ("omega", "speed"):
@@ -93,7 +103,7 @@ def project_sweep(model, par: Parameter, points: int, transient: int, periods: i
               "at_speed": par.at_speed}
     t0 = time.perf_counter()
     ds = sweep(model, **kw, direction="both", periods=periods, transient=transient,
-               samples=periods, method="adaptive", rtol=rtol, atol=atol)
+               samples=periods, method="adaptive", rtol=rtol, atol=atol, progress=progress)
     res = _from_project_sweep(ds, par, flip=par.start > par.stop)
     res.wall_time_s = time.perf_counter() - t0
     return res
