@@ -1,6 +1,7 @@
 """What a continuation tells its user: progress while it runs, where and why a branch stopped
-short (and the command's exit status), and dense bifurcation points next to a grazing grouped
-into one line."""
+short (and the command's exit status), dense bifurcation points next to a grazing grouped into
+one line, and a branch figure that draws each mesh of a train (a grazing on the mesh that
+grazes) over the train's input speed."""
 
 from __future__ import annotations
 
@@ -20,6 +21,7 @@ from geardyn.commands.continue_ import STOPPED_SHORT_STATUS, BranchProgress
 from geardyn.continuation import BifurcationPoint, Engine, continue_orbit
 from geardyn.continuation.continuation import ContinuationProgress, group_bifurcations
 from geardyn.errors import GeardynError
+from geardyn.plots.continuation import plot_branches
 
 
 def _model(table):
@@ -202,3 +204,65 @@ def test_the_command_prints_a_group_as_one_line(monkeypatch, capsys):
     assert lines[3].strip().startswith("15 period doublings and 15 folds (30 points) between "
                                        "3347 and 3376 rpm, after the grazing of mesh m2")
     assert lines[3].endswith("the points are listed in bifurcations.json")
+
+
+# ---- the branch figure of a train ---------------------------------------------------------------
+def _markers(ax, marker):
+    return [(float(ln.get_xdata()[0]), float(ln.get_ydata()[0])) for ln in ax.get_lines()
+            if ln.get_marker() == marker and len(ln.get_xdata()) == 1]
+
+
+def _train_branch():
+    """A two-mesh train's branch over the input speed: m1 always in contact (y_min 1.16), m2's
+    y_min passing 1 at 3350 rpm (index 10), a fold at index 15."""
+    x = np.linspace(3300.0, 3400.0, 21)
+    m1 = {"y_max": 1.9 + 0 * x, "y_min": 1.16 + 0 * x, "y_rms": 1.5 + 0 * x}
+    m2 = {"y_max": 2.4 - 0.002 * (x - 3300), "y_min": 1.3 - 0.006 * (x - 3300),
+          "y_rms": 1.6 + 0 * x}
+    graz = _bif("grazing", 3350.0, 10, "m2", "drive")
+    graz.y_min = float(m2["y_min"][10])
+    fold = _bif("fold", x[15], 15, "m1")
+    return SimpleNamespace(period=1, branch_id=0, values=x, y_max=m1["y_max"], y_min=m1["y_min"],
+                           stable=np.arange(21) < 15, bifurcations=[graz, fold], parent=None,
+                           parameter="speed", unit="rpm", mesh_y={"m1": m1, "m2": m2},
+                           model=SimpleNamespace(name="idler", is_train=True))
+
+
+def test_a_train_branch_figure_has_a_panel_per_mesh_and_the_grazing_on_its_mesh():
+    br = _train_branch()
+    fig = plot_branches([br])
+    ax1, ax2 = fig.axes
+    assert ax1.get_ylabel().startswith("mesh m1") and ax2.get_ylabel().startswith("mesh m2")
+    assert ax2.get_xlabel() == "input speed [rpm]"
+    # the grazing marker: on m2's panel at m2's y_min there (1.0), none on m1's
+    assert _markers(ax2, "^") == [(3350.0, pytest.approx(1.0))]
+    assert _markers(ax1, "^") == []
+    assert "grazing of mesh m2 (y_min = +1)" in [t.get_text()
+                                                 for t in ax2.get_legend().get_texts()]
+    # the fold on each panel, at that mesh's y_max
+    assert _markers(ax1, "o") == [(br.values[15], pytest.approx(1.9))]
+    assert _markers(ax2, "o") == [(br.values[15], pytest.approx(br.mesh_y["m2"]["y_max"][15]))]
+    # each panel's curves are its mesh's
+    ys = [ln.get_ydata() for ln in ax2.get_lines() if len(ln.get_xdata()) > 1]
+    assert any(len(y) == 16 and np.allclose(y, br.mesh_y["m2"]["y_min"][:16]) for y in ys)
+    # one Axes: the mesh asked for
+    from matplotlib.figure import Figure
+    ax = Figure().subplots()
+    plot_branches([br], ax=ax, mesh="m2")
+    assert _markers(ax, "^") == [(3350.0, pytest.approx(1.0))]
+    with pytest.raises(ValueError, match="one of m1, m2"):
+        plot_branches([br], ax=Figure().subplots(), mesh="m3")
+
+
+def test_a_pair_branch_figure_keeps_one_panel_and_its_labels():
+    br = continue_orbit(_model(SDOF), omega=(0.6, 0.8))
+    g = next(b for b in br.bifurcations if b.kind == "grazing")
+    fig = br.plot()
+    (ax,) = fig.axes
+    assert ax.get_xlabel() == "w_bar = w / wn" and ax.get_ylabel() == "y_max and y_min / b"
+    assert _markers(ax, "^") == [(g.value, pytest.approx(br.y_min[g.index]))]
+    assert br.y_min[g.index] == pytest.approx(1.0, abs=1e-9)
+    sp = SimpleNamespace(**{**vars(_train_branch()), "mesh_y": None,
+                            "model": SimpleNamespace(name="pair")})
+    sp.bifurcations = []
+    assert plot_branches([sp]).axes[0].get_xlabel() == "driving-gear speed n1 [rpm]"

@@ -147,6 +147,10 @@ def _segments(mask):
     return runs
 
 
+def _is_train(branch) -> bool:
+    return bool(getattr(getattr(branch, "model", None), "is_train", False))
+
+
 def branch_label(branch, branches) -> str:
     """Legend name of ``branch`` among ``branches``: ``period-n``, and where several branches
     have that period, where each one starts (its parent's bifurcation) or its branch number."""
@@ -155,34 +159,69 @@ def branch_label(branch, branches) -> str:
         return name
     parent = getattr(branch, "parent", None)
     if parent and parent.get("value") is not None:
+        if branch.parameter == "speed" and _is_train(branch):
+            return f"{name} from {parent['value']:.6g} rpm"
         par = {"omega": "w_bar", "speed": "n1"}.get(branch.parameter, branch.parameter)
         return f"{name} from {par} = {parent['value']:.6g}"
     return f"{name}, branch {getattr(branch, 'branch_id', 0)}"
 
 
-def plot_branches(branches, ax=None, sweep=None, quantity: str = "y_max", both: bool = True):
-    """Branches against the parameter: stable solid, unstable dashed; ``quantity`` (and
-    ``y_min`` when ``both``), the located bifurcation points, and an optional brute-force sweep
-    (:class:`~geardyn.continuation.sweeps.SweepResult`) as markers. Returns the Figure."""
-    if ax is None:
-        fig = new_figure(figsize=(9, 5.5))
-        ax = fig.subplots()
+def parameter_label(branch) -> str:
+    """The x-axis label of a branch's parameter with its unit: a pair's driving-gear speed n1,
+    a train's input speed, w_bar (a train's: of its reference mesh) or the config key."""
+    unit = "" if branch.unit in ("-", "") else f" [{branch.unit}]"
+    if branch.parameter == "speed":
+        name = "input speed" if _is_train(branch) else "driving-gear speed n1"
+    elif branch.parameter == "omega":
+        meshes = list(getattr(branch, "mesh_y", None) or {})
+        name = "w_bar = w / wn" + (f" of mesh {meshes[0]}" if _is_train(branch) and meshes
+                                   else "")
     else:
-        fig = ax.figure
-    quantities = [quantity] + (["y_min"] if both and quantity == "y_max" else [])
+        name = branch.parameter
+    return name + unit
+
+
+def branch_meshes(branches) -> list:
+    """The meshes a figure of ``branches`` has a panel for: a train's (``Branch.mesh_y``), or
+    [None] for a pair (its y)."""
+    mesh_y = getattr(branches[0], "mesh_y", None)
+    return list(mesh_y) if mesh_y else [None]
+
+
+def _mesh_curve(obj, mesh, qn):
+    """``qn`` (y_max, y_min, y_rms) of a branch or sweep, of ``mesh`` (None: the pair's, or
+    the reference mesh's where ``obj`` has no curve of each mesh)."""
+    mesh_y = getattr(obj, "mesh_y", None)
+    if mesh is None or not mesh_y:
+        return getattr(obj, qn)
+    return mesh_y[mesh][qn]
+
+
+def _grazing_label(b) -> str:
+    edge = "-1" if b.flank == "back" else "+1"
+    mesh = f" of mesh {b.mesh}" if b.mesh else ""
+    return f"grazing{mesh} (y_min = {edge})"
+
+
+def _branch_panel(ax, branches, sweep, quantities, mesh, first_mesh):
+    """One panel of :func:`plot_branches`: the branches' ``quantities`` of ``mesh`` (None: a
+    pair), the sweep's, and the located points: a grazing on the y_min curve of the mesh that
+    grazes (only on that mesh's panel), the others on y_max."""
     if sweep is not None:
-        for d, (mk, lab) in enumerate((("^", "sweep up"), ("v", "sweep down"))):
-            for qn in quantities:
-                ax.plot(sweep.values, getattr(sweep, qn)[d], mk, ms=3.5, color="0.55",
-                        mfc="none", mew=0.7, label=lab if qn == quantities[0] else None,
-                        zorder=1)
+        sweep_mesh = mesh if getattr(sweep, "mesh_y", None) else None
+        if sweep_mesh is not None or mesh == first_mesh:  # without every mesh's: the first's
+            for d, (mk, lab) in enumerate((("^", "sweep up"), ("v", "sweep down"))):
+                for qn in quantities:
+                    ax.plot(sweep.values, _mesh_curve(sweep, sweep_mesh, qn)[d], mk, ms=3.5,
+                            color="0.55", mfc="none", mew=0.7,
+                            label=lab if qn == quantities[0] else None, zorder=1)
     seen = set()
     for bi, br in enumerate(branches):
         color = f"C{bi % 10}"
         x = br.values
         name = branch_label(br, branches)
         for qn in quantities:
-            y = getattr(br, qn)
+            y = _mesh_curve(br, mesh, qn)
             for i, j, st in _segments(br.stable):
                 lab = None
                 key = (bi, st)  # one entry per branch and stability: each branch has a colour
@@ -191,21 +230,57 @@ def plot_branches(branches, ax=None, sweep=None, quantity: str = "y_max", both: 
                     lab = f"{name}, {'stable' if st else 'unstable'}"
                 ax.plot(x[i:j], y[i:j], "-" if st else "--", color=color, lw=1.5 if st else 1.1,
                         label=lab, zorder=2)
+        y_max = _mesh_curve(br, mesh, "y_max")
         for b in br.bifurcations:
             mk, lab = MARKERS.get(b.kind, ("*", b.kind))
-            key = ("bif", b.kind)
-            # a grazing on the y_min curve drawn (the first mesh's), the others on y_max
-            yb = br.y_min[b.index] if b.kind == "grazing" else b.y_max
+            if b.kind == "grazing":
+                if mesh is not None and b.mesh is not None and b.mesh != mesh:
+                    continue  # on the panel of the mesh that grazes
+                # on that mesh's y_min curve: the grazing's own y_min
+                yb, lab = b.y_min, _grazing_label(b)
+            else:
+                yb = y_max[b.index]
+            key = ("bif", lab)
             ax.plot([b.value], [yb], mk, color="k", mfc="w", ms=7, zorder=3,
                     label=lab if key not in seen else None)
             seen.add(key)
-    br0 = branches[0]
-    unit = "" if br0.unit in ("-", "") else f" [{br0.unit}]"
-    name = {"omega": "w_bar = w / wn", "speed": "driving-gear speed n1"}.get(br0.parameter,
-                                                                            br0.parameter)
-    ax.set_xlabel(name + unit)
-    ax.set_ylabel(" and ".join(quantities) + " / b")
+    what = " and ".join(quantities) + " / b"
+    ax.set_ylabel(what if mesh is None else f"mesh {mesh}: {what}")
     ax.legend(loc="best", fontsize=8)
-    ax.set_title(f"{br0.model.name}: continuation of period-{br0.period} orbits"
-                 + (" over a brute-force up/down sweep" if sweep is not None else ""))
+
+
+def plot_branches(branches, ax=None, sweep=None, quantity: str = "y_max", both: bool = True,
+                  mesh=None):
+    """Branches against the parameter: stable solid, unstable dashed; ``quantity`` (and
+    ``y_min`` when ``both``), the located bifurcation points, and an optional brute-force sweep
+    (:class:`~geardyn.continuation.sweeps.SweepResult`) as markers. A train gets one panel per
+    mesh (its y from ``Branch.mesh_y``), each grazing drawn on the y_min of the mesh that
+    grazes; into ``ax`` (one Axes per mesh, or one Axes: the mesh ``mesh``, default the
+    reference mesh). Returns the Figure."""
+    meshes = branch_meshes(branches)
+    if ax is None:
+        fig = new_figure(figsize=(9, 5.5) if len(meshes) == 1 else (9, 1.5 + 3.4 * len(meshes)))
+        axs = np.atleast_1d(fig.subplots(len(meshes), 1, sharex=True))
+    else:
+        axs = np.asarray(ax, dtype=object).ravel()
+        fig = axs[0].figure
+        if axs.size == 1 and len(meshes) > 1:
+            if mesh is not None and mesh not in meshes:
+                raise ValueError(f"mesh must be one of {', '.join(meshes)}, got {mesh!r}")
+            meshes = [meshes[0] if mesh is None else mesh]
+        elif axs.size != len(meshes):
+            raise ValueError(f"this figure needs {len(meshes)} Axes (one per mesh), got "
+                             f"{axs.size}")
+    quantities = [quantity] + (["y_min"] if both and quantity == "y_max" else [])
+    first = branch_meshes(branches)[0]
+    for a, m in zip(axs, meshes):
+        _branch_panel(a, branches, sweep, quantities, m, first)
+    br0 = branches[0]
+    axs[-1].set_xlabel(parameter_label(br0))
+    title = (f"{br0.model.name}: continuation of period-{br0.period} orbits"
+             + (" over a brute-force up/down sweep" if sweep is not None else ""))
+    if len(axs) == 1:
+        axs[0].set_title(title)
+    else:
+        fig.suptitle(title, fontsize=11)
     return fig
