@@ -168,8 +168,8 @@ def test_dense_points_after_a_grazing_are_one_group_by_the_stated_rule():
     assert g.grazings == [pts[1]]
     assert g.describe().startswith(
         "15 period doublings and 15 folds (30 points) between 3347 and 3376 rpm, after the "
-        "grazing of mesh m2 at 3343.3 rpm (drive flank: contact loss and impacts begin): the "
-        "branch is non-smooth there")
+        "grazing of mesh m2 at 3343.3 rpm (drive flank, y_min = +1: the edge of contact loss "
+        "and impacts): the branch is non-smooth there")
     d = g.to_dict()
     assert d["count"] == 30 and d["grazing"]["mesh"] == "m2" and d["indices"][0] == 41
     # the rule: each point within `fraction` of the range of the one before. At 0.1 % of
@@ -177,7 +177,9 @@ def test_dense_points_after_a_grazing_are_one_group_by_the_stated_rule():
     assert group_bifurcations(pts, 3000.0, fraction=0.001) == []
     # a grazing with fewer than min_points others is no group; with min_points 2 it is
     (g2,) = [g for g in group_bifurcations(pts, 3000.0, min_points=2) if g.grazings[0].mesh == "m1"]
-    assert g2.counts == {"fold": 2} and "back flank" in g2.describe()
+    assert g2.counts == {"fold": 2} and g2.describe().startswith(
+        "2 folds between 4801 and 4802, after the grazing of mesh m1 at 4800 (back flank, "
+        "y_min = -1")
     # points on both sides of the grazing along the branch: "around"
     around = [_bif("fold", 1.0, 0), _bif("grazing", 1.001, 1, flank="drive"), _bif("fold", 1.002, 2),
               _bif("period-doubling", 1.003, 3)]
@@ -204,6 +206,38 @@ def test_the_command_prints_a_group_as_one_line(monkeypatch, capsys):
     assert lines[3].strip().startswith("15 period doublings and 15 folds (30 points) between "
                                        "3347 and 3376 rpm, after the grazing of mesh m2")
     assert lines[3].endswith("the points are listed in bifurcations.json")
+
+
+def test_a_real_branch_prints_its_dense_points_after_the_grazing_as_one_line(tmp_path, capsys):
+    """The paper preset over 2738-6000 rpm: where the teeth start to lose contact (the drive
+    flank's grazing near 3353 rpm) its branch zig-zags through folds and period doublings
+    within about 100 rpm; those points are one group, printed as one line, and each is still
+    in bifurcations.json."""
+    out = tmp_path / "c"
+    assert main(["continue", "paper", "--speed", "2738", "6000", "--no-switch",
+                 "--sweep-points", "0", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    rep = json.loads((out / "bifurcations.json").read_text())
+    bifs = rep["bifurcations"]
+    groups = rep["branches"][0]["bifurcation_groups"]
+    assert groups
+    g = groups[0]
+    graz = next(b for b in bifs if b["index"] == g["grazing"]["index"])
+    assert graz["kind"] == "grazing" and graz["flank"] == "drive" and g["after"]
+    assert graz["y_min"] == pytest.approx(1.0, abs=1e-9)
+    members = [b for b in bifs if b["index"] in g["indices"]]
+    assert len(members) == g["count"] >= 3 and "grazing" not in {b["kind"] for b in members}
+    assert all(graz["index"] < b["index"] for b in members)
+    values = [b["value"] for b in members]
+    assert (min(values), max(values)) == (g["from"], g["to"])
+    assert g["to"] - g["from"] < 0.05 * (6000 - 2738)        # dense on the range's scale
+    # the points of the groups are not printed one by one: one line each group instead
+    lines = text.splitlines()
+    assert sum(ln == f"  {x['summary']}; the points are listed in bifurcations.json"
+               for x in groups for ln in lines) == len(groups)
+    grouped = {i for x in groups for i in x["indices"]}
+    one_by_one = [ln for ln in lines if ln.startswith("  ") and " speed = " in ln]
+    assert len(one_by_one) == len(bifs) - len(grouped)
 
 
 # ---- the branch figure of a train ---------------------------------------------------------------

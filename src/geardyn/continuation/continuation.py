@@ -101,8 +101,10 @@ GROUP_FRACTION = 0.01
 #: ... form a group when the run holds a grazing and at least this many other points
 GROUP_MIN_POINTS = 3
 
-_PLURAL = {"fold": "folds", "period-doubling": "period doublings",
-           "neimark-sacker": "Neimark-Sacker points", "branch-point": "branch points"}
+#: the kinds' names in a sentence: (one, several)
+_NAMES = {"fold": ("fold", "folds"), "period-doubling": ("period doubling", "period doublings"),
+          "neimark-sacker": ("Neimark-Sacker point", "Neimark-Sacker points"),
+          "branch-point": ("branch point", "branch points")}
 
 
 # ---- the continuation parameter ----------------------------------------------------------------
@@ -381,21 +383,21 @@ class BifurcationGroup:
         """One line: how many points of which kinds, between which values, by which grazing,
         and what they mean together."""
         unit = "" if self.unit in ("-", "") else f" {self.unit}"
-        parts = [f"{n} {_PLURAL.get(k, k + ' points') if n > 1 else k.replace('-', ' ')}"
-                 for k, n in self.counts.items()]
+        parts = [f"{n} {_NAMES.get(k, (k, k))[n > 1]}" for k, n in self.counts.items()]
         what = parts[0] if len(parts) == 1 else ", ".join(parts[:-1]) + " and " + parts[-1]
         if len(parts) > 1:
             what += f" ({len(self.points)} points)"
         where = "after" if self.after else "around"
         g = self.grazings[0]
         mesh = f" of mesh {g.mesh}" if g.mesh else ""
-        flank = ("drive flank: contact loss and impacts begin" if g.flank == "drive"
-                 else "back flank: back-flank impacts begin")
+        flank = ("drive flank, y_min = +1: the edge of contact loss and impacts"
+                 if g.flank == "drive" else
+                 "back flank, y_min = -1: the edge of back-flank impacts")
         more = "" if len(self.grazings) == 1 else \
-            f" ({len(self.grazings) - 1} more grazing{'s' if len(self.grazings) > 2 else ''} " \
-            "among them)"
+            f"; {len(self.grazings) - 1} more grazing{'s' if len(self.grazings) > 2 else ''} " \
+            "among them"
         return (f"{what} between {self.low:.6g} and {self.high:.6g}{unit}, {where} the grazing"
-                f"{mesh} at {g.value:.6g}{unit} ({flank}){more}: the branch is non-smooth "
+                f"{mesh} at {g.value:.6g}{unit} ({flank}{more}): the branch is non-smooth "
                 "there, its multipliers change abruptly, and these points mark that one "
                 "non-smooth transition rather than separate bifurcations")
 
@@ -415,18 +417,23 @@ def group_bifurcations(bifurcations, span: float, *, fraction: float = GROUP_FRA
     """The dense bifurcation points next to grazings, of one branch's located points in
     branch order.
 
-    The rule: the points are cut into runs of consecutive points (along the branch) each at
-    most ``fraction`` x |``span``| (the requested range) in the parameter from the one before;
-    a run that holds a grazing and at least ``min_points`` points of other kinds is a group
-    (:class:`BifurcationGroup`). Isolated points, and dense runs with no grazing, are not
-    grouped."""
+    The rule: the points are cut into runs of consecutive points (along the branch), each
+    within ``fraction`` x |``span``| (``span``: the requested range) in the parameter of the
+    interval the run covers so far (so a branch that zig-zags back and forth through folds
+    stays one run); a run that holds a grazing and at least ``min_points`` points of other
+    kinds is a group (:class:`BifurcationGroup`). Isolated points, and dense runs with no
+    grazing, are not grouped."""
     gap = fraction * abs(float(span))
     runs, run = [], []
+    lo = hi = math.nan
     for b in bifurcations:
-        if run and abs(b.value - run[-1].value) > gap:
+        if run and not (lo - gap <= b.value <= hi + gap):
             runs.append(run)
             run = []
+        if not run:
+            lo = hi = b.value
         run.append(b)
+        lo, hi = min(lo, b.value), max(hi, b.value)
     if run:
         runs.append(run)
     groups = []
@@ -540,10 +547,11 @@ class Branch:
         if self.parameter not in ("omega", "speed"):
             name = f"{self.parameter} = "
         last = float(self.values[-1])
-        # the furthest the branch got towards the end of the range
+        # the furthest the continued branch got towards the end of the range (a branch
+        # switched onto starts inside it)
         far = float(self.values.max() if b > a else self.values.min())
-        furthest = "" if abs(far - last) <= 1e-9 * abs(b - a) else \
-            f" (furthest {far:.8g}{unit})"
+        furthest = "" if abs(far - last) <= 1e-9 * abs(b - a) or self.parent is not None \
+            else f" (furthest {far:.8g}{unit})"
         if self.stop_kind == "min_step":
             why = (f"the corrector did not converge with the step down to min_step = "
                    f"{self.options['min_step']:g}")
