@@ -300,3 +300,20 @@ def test_a_pair_branch_figure_keeps_one_panel_and_its_labels():
                             "model": SimpleNamespace(name="pair")})
     sp.bifurcations = []
     assert plot_branches([sp]).axes[0].get_xlabel() == "driving-gear speed n1 [rpm]"
+
+
+def test_the_idler_trains_branch_figure_marks_m2s_grazing_on_m2():
+    """The reported case: the idler train's mesh m2 starts to lose contact near 3343.3 rpm
+    while m1 stays in contact (y_min about 1.16): the marker is on m2's panel at m2's y_min
+    (+1), and the axis is the input speed."""
+    m = geardyn.load("examples/idler_train.toml")
+    br = continue_orbit(m, speed=(3340.0, 3346.0), max_param_step=0.5)
+    g = next(b for b in br.bifurcations if b.kind == "grazing")
+    assert g.mesh == "m2" and g.flank == "drive" and 3340 < g.value < 3346
+    assert br.mesh_y["m2"]["y_min"][g.index] == pytest.approx(1.0, abs=1e-9)
+    assert br.mesh_y["m1"]["y_min"][g.index] > 1.05       # m1 in contact, far from its flank
+    fig = br.plot()
+    ax1, ax2 = fig.axes
+    assert _markers(ax2, "^") == [(g.value, pytest.approx(1.0, abs=1e-9))]
+    assert _markers(ax1, "^") == []
+    assert ax2.get_xlabel() == "input speed [rpm]"
