@@ -154,7 +154,7 @@ def _issue_list():
     for k in range(30):
         pts.append(_bif("fold" if k % 2 else "period-doubling", 3347 + (7 * k) % 30, 41 + k))
     pts += [_bif("fold", 4000, 90)]
-    pts += [_bif("fold", 4500 + k, 100 + k) for k in range(5)]
+    pts += [_bif("fold", 4300 + k, 100 + k) for k in range(5)]
     pts += [_bif("grazing", 4800, 120, "m1", "back"), _bif("fold", 4801, 121),
             _bif("fold", 4802, 122)]
     return pts
@@ -172,9 +172,12 @@ def test_dense_points_after_a_grazing_are_one_group_by_the_stated_rule():
         "and impacts): the branch is non-smooth there")
     d = g.to_dict()
     assert d["count"] == 30 and d["grazing"]["mesh"] == "m2" and d["indices"][0] == 41
-    # the rule: each point within `fraction` of the range of the one before. At 0.1 % of
-    # 3000 rpm (3 rpm) the first fold, 3.7 rpm past the grazing, is no longer in its run
+    # the rule: the points next to the grazing within `fraction` of the range of its value.
+    # At 0.1 % of 3000 rpm (3 rpm) the first fold, 3.7 rpm past the grazing, is no longer
     assert group_bifurcations(pts, 3000.0, fraction=0.001) == []
+    # at 1 % (30 rpm) the group ends before the fifth point (3375 rpm, 31.7 rpm past it)
+    (g1,) = group_bifurcations(pts, 3000.0, fraction=0.01)
+    assert [b.value for b in g1.points] == [3347.0, 3354.0, 3361.0, 3368.0]
     # a grazing with fewer than min_points others is no group; with min_points 2 it is
     (g2,) = [g for g in group_bifurcations(pts, 3000.0, min_points=2) if g.grazings[0].mesh == "m1"]
     assert g2.counts == {"fold": 2} and g2.describe().startswith(
@@ -185,6 +188,8 @@ def test_dense_points_after_a_grazing_are_one_group_by_the_stated_rule():
               _bif("period-doubling", 1.003, 3)]
     (g3,) = group_bifurcations(around, 1.0)
     assert not g3.after and "around the grazing at 1.001" in g3.describe()
+    (g4,) = group_bifurcations(around[:1] + around[2:] + around[1:2], 1.0)
+    assert g4.before and "before the grazing at 1.001" in g4.describe()
 
 
 def test_the_command_prints_a_group_as_one_line(monkeypatch, capsys):
@@ -230,7 +235,20 @@ def test_a_real_branch_prints_its_dense_points_after_the_grazing_as_one_line(tmp
     assert all(graz["index"] < b["index"] for b in members)
     values = [b["value"] for b in members]
     assert (min(values), max(values)) == (g["from"], g["to"])
-    assert g["to"] - g["from"] < 0.05 * (6000 - 2738)        # dense on the range's scale
+    # within 10 % of the range of the grazing, and the points next to them along the branch
+    # farther
+    window = 0.1 * (6000 - 2738)
+    assert all(abs(v - graz["value"]) <= window for v in values)
+    pos = [k for k, b in enumerate(bifs) if b["index"] in g["indices"]
+           or b["index"] == graz["index"]]
+    # one stretch of the branch's points (other grazings among them)
+    assert all(bifs[k]["kind"] == "grazing" for k in range(pos[0], pos[-1] + 1) if k not in pos)
+    k = pos[-1] + 1  # past the grazings that close the stretch, the next point is farther
+    while k < len(bifs) and bifs[k]["kind"] == "grazing" and \
+            abs(bifs[k]["value"] - graz["value"]) <= window:
+        k += 1
+    if k < len(bifs):
+        assert abs(bifs[k]["value"] - graz["value"]) > window
     # the points of the groups are not printed one by one: one line each group instead
     lines = text.splitlines()
     assert sum(ln == f"  {x['summary']}; the points are listed in bifurcations.json"

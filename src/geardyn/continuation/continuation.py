@@ -95,10 +95,11 @@ def _grazing_of(kind: str) -> tuple[int, str] | None:
     return int(mi), flank
 #: branch switching: the amplitude of the first step along the critical eigenvector [b]
 DEFAULT_SWITCH_AMPLITUDE = 1e-2
-#: dense bifurcations near a grazing (:func:`group_bifurcations`): consecutive located points
-#: of a branch each within this fraction of the requested range of the one before ...
-GROUP_FRACTION = 0.01
-#: ... form a group when the run holds a grazing and at least this many other points
+#: dense bifurcations near a grazing (:func:`group_bifurcations`): the located points next to
+#: a grazing along the branch, each within this fraction of the requested range of the
+#: grazing's value, ...
+GROUP_FRACTION = 0.1
+#: ... form a group when there are at least this many of them (grazings apart)
 GROUP_MIN_POINTS = 3
 
 #: the kinds' names in a sentence: (one, several)
@@ -352,8 +353,8 @@ class BifurcationGroup:
         The folds, period doublings, ... of the group, in branch order.
     grazings : list of BifurcationPoint
         The grazings among them (at least one).
-    after : bool
-        Every point of ``points`` comes after the first grazing along the branch.
+    after, before : bool
+        Every point of ``points`` comes after (before) the first grazing along the branch.
     parameter, unit : str
     """
 
@@ -362,6 +363,7 @@ class BifurcationGroup:
     after: bool
     parameter: str = "omega"
     unit: str = "-"
+    before: bool = False
 
     @property
     def counts(self) -> dict:
@@ -387,7 +389,7 @@ class BifurcationGroup:
         what = parts[0] if len(parts) == 1 else ", ".join(parts[:-1]) + " and " + parts[-1]
         if len(parts) > 1:
             what += f" ({len(self.points)} points)"
-        where = "after" if self.after else "around"
+        where = "after" if self.after else "before" if self.before else "around"
         g = self.grazings[0]
         mesh = f" of mesh {g.mesh}" if g.mesh else ""
         flank = ("drive flank, y_min = +1: the edge of contact loss and impacts"
@@ -407,7 +409,7 @@ class BifurcationGroup:
                 "to": self.high, "indices": [b.index for b in self.points],
                 "grazing": {"value": g.value, "mesh": g.mesh, "flank": g.flank,
                             "index": g.index},
-                "grazings": len(self.grazings), "after": self.after,
+                "grazings": len(self.grazings), "after": self.after, "before": self.before,
                 "summary": self.describe()}
 
 
@@ -417,33 +419,33 @@ def group_bifurcations(bifurcations, span: float, *, fraction: float = GROUP_FRA
     """The dense bifurcation points next to grazings, of one branch's located points in
     branch order.
 
-    The rule: the points are cut into runs of consecutive points (along the branch), each
-    within ``fraction`` x |``span``| (``span``: the requested range) in the parameter of the
-    interval the run covers so far (so a branch that zig-zags back and forth through folds
-    stays one run); a run that holds a grazing and at least ``min_points`` points of other
-    kinds is a group (:class:`BifurcationGroup`). Isolated points, and dense runs with no
-    grazing, are not grouped."""
-    gap = fraction * abs(float(span))
-    runs, run = [], []
-    lo = hi = math.nan
-    for b in bifurcations:
-        if run and not (lo - gap <= b.value <= hi + gap):
-            runs.append(run)
-            run = []
-        if not run:
-            lo = hi = b.value
-        run.append(b)
-        lo, hi = min(lo, b.value), max(hi, b.value)
-    if run:
-        runs.append(run)
+    The rule: from each grazing (not already in a group), the located points next to it along
+    the branch -- after it, and before it -- as long as each lies within ``fraction`` x
+    |``span``| (``span``: the requested range) of the grazing's value; when at least
+    ``min_points`` of them are not grazings, they are a group (:class:`BifurcationGroup`), the
+    grazings among them with it. Isolated points, and dense points with no grazing next to
+    them, are not grouped."""
+    window = fraction * abs(float(span))
+    pts = list(bifurcations)
+    used: set[int] = set()
     groups = []
-    for run in runs:
-        graz = [b for b in run if b.kind == "grazing"]
-        other = [b for b in run if b.kind != "grazing"]
-        if graz and len(other) >= min_points:
-            first = run.index(graz[0])
-            after = all(run.index(b) > first for b in other)
-            groups.append(BifurcationGroup(other, graz, after, parameter, unit))
+    for i, g in enumerate(pts):
+        if g.kind != "grazing" or i in used:
+            continue
+        lo = hi = i
+        while lo > 0 and lo - 1 not in used and abs(pts[lo - 1].value - g.value) <= window:
+            lo -= 1
+        while hi + 1 < len(pts) and abs(pts[hi + 1].value - g.value) <= window:
+            hi += 1
+        others = [k for k in range(lo, hi + 1) if pts[k].kind != "grazing"]
+        if len(others) < min_points:
+            continue
+        used.update(range(lo, hi + 1))
+        grazings = [g] + [pts[k] for k in range(lo, hi + 1)
+                          if pts[k].kind == "grazing" and k != i]
+        groups.append(BifurcationGroup([pts[k] for k in others], grazings,
+                                       all(k > i for k in others), parameter, unit,
+                                       before=all(k < i for k in others)))
     return groups
 
 
