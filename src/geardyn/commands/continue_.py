@@ -6,7 +6,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .common import finite_float, nonnegative_int, param_operating_point, positive_float, positive_int
+from .common import (compile_notice, finite_float, nonnegative_int, param_operating_point,
+                     positive_float, positive_int)
 from .orbit import add_shooting_args, shooting_kwargs
 
 
@@ -200,9 +201,10 @@ def run(args) -> int:
     kw.update(axis_kwargs(args))
     bar = BranchProgress(model.name)
     try:
-        main = continue_orbit(model, progress=bar, **kw)
-        result = follow_period_doublings(main, depth=0 if args.no_switch else 1,
-                                         max_points=kw.get("max_points"), progress=bar)
+        with compile_notice():  # a first run of this gearbox layout compiles its kernels
+            main = continue_orbit(model, progress=bar, **kw)
+            result = follow_period_doublings(main, depth=0 if args.no_switch else 1,
+                                             max_points=kw.get("max_points"), progress=bar)
     except BaseException:
         bar.close(clear=True)
         raise
