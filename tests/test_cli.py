@@ -66,16 +66,17 @@ def test_simulate_csv_physical_columns(phys_cfg, tmp_path):
     assert rc == 0
     with open(out / "timeseries.csv") as f:
         rows = list(csv.reader(f))
-    assert rows[0] == ["t", *PHYS_KEYS_ORDER, "mesh_force_N"]
+    assert rows[0] == ["t", *PHYS_KEYS_ORDER, "mesh_force_N", "contact_force_N"]
     assert len(rows) == 1 + 10 * 256 + 1
     with open(out / "poincare.csv") as f:
         prow = list(csv.reader(f))
-    assert prow[0] == ["t", *PHYS_KEYS_ORDER, "mesh_force_N"] and len(prow) == 11
+    assert prow[0] == ["t", *PHYS_KEYS_ORDER, "mesh_force_N", "contact_force_N"] \
+        and len(prow) == 11
     # the Poincare rows are the series rows at t = k T (every 256th step), force included
     assert [float(v) for v in prow[-1]] == [float(v) for v in rows[-1]]
     s = json.loads((out / "summary.json").read_text())
     assert s["speed_rpm"] == 9000 and s["steps_per_period"] == 256
-    force = np.array([float(r[-1]) for r in rows[1:]])
+    force = np.array([float(r[-2]) for r in rows[1:]])
     # the mean mesh force carries the load: T1/r1 within the dynamic swing
     assert force.min() < 93.73 / 0.024667 < force.max()
 

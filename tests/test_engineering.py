@@ -20,7 +20,8 @@ from geardyn.numerics.result import series_mesh_stats
 STAT_KEYS = ("y_mean", "y_rms", "y_max", "y_min", "force_mean", "force_rms", "force_max",
              "force_min", "dte_mean", "dte_rms", "dte_max", "dte_min", "impacts_drive",
              "impacts_back", "impact_velocity_max", "contact_loss_fraction",
-             "back_contact_fraction")
+             "back_contact_fraction", "contact_force_mean", "contact_force_rms",
+             "contact_force_max", "contact_force_min", "compression_mean")
 
 
 def _close(a, b, rtol):

@@ -24,7 +24,7 @@ from .analysis.classify import (
 )
 from .analysis.periodicity import detect_period
 from .analysis.spectrum import amplitude_spectrum
-from .analysis.engineering import mesh_quantities, quantity_names
+from .analysis.engineering import dynamic_factor_note, mesh_quantities, quantity_names
 from .model.config import model_to_config, simulation_defaults
 from .errors import ConfigError
 from .model.operating_point import resolve
@@ -174,6 +174,18 @@ class Response:
         return law.force_scale * law.force(t, states[:, iy], states[:, iv],
                                            self.system.mesh_omega(m, self.omega))
 
+    def contact_force(self, t=None, states=None, mesh=None) -> np.ndarray:
+        """Tooth contact force [N] (physical cases): the mesh force where a flank touches and
+        pushes, positive on the drive flank, negative on the back flank, zero in the gap
+        (:meth:`geardyn.model.system.MeshLaw.contact_force`), at the sample times or at ``t``
+        with ``states``."""
+        m = self._mesh(mesh)
+        if t is None:
+            t, states = self.time, self.states
+        iy, _ = self.mesh_columns(m)
+        return self.system.meshes[m].contact_force(states[:, iy],
+                                                   self.mesh_force(t, states, mesh=m))
+
     def spectrum(self, component: str = "y"):
         """Amplitude spectrum of a state (default: the first mesh's y): (frequency over the
         reference mesh frequency, amplitude)."""
@@ -227,7 +239,12 @@ class Response:
                 "the Lyapunov exponent cover all of them")
         s["units"].update({k: u for k, (u, _) in quantity_names(system).items()})
         if not model.is_train:
+            s["impact_regime"] = impact_regime(self.stats["contact_loss_fraction"],
+                                               self.stats["back_contact_fraction"])
             s.update(self.mesh_quantities(0))
+            note = self._kv_note(0)
+            if note:
+                s["dynamic_factor_note"] = note
         if model.physical is not None:
             F = self.mesh_force()
             s["mesh_force_mean_N"] = float(F.mean())
@@ -251,7 +268,8 @@ class Response:
 
     def mesh_table(self) -> list[dict]:
         """Per mesh: name, y_max, y_min, y_rms [b], contact_loss_fraction,
-        back_contact_fraction, impact_regime, and the max/min dynamic mesh force [N]."""
+        back_contact_fraction, impact_regime, the engineering quantities
+        (:meth:`mesh_quantities`) and, where K_v is undefined, ``dynamic_factor_note``."""
         out = []
         for m, law in enumerate(self.system.meshes):
             st = self.mesh_stats[m]
@@ -262,10 +280,19 @@ class Response:
                    "impact_regime": impact_regime(st["contact_loss_fraction"],
                                                   st["back_contact_fraction"])}
             row.update(self.mesh_quantities(m))
+            note = self._kv_note(m)
+            if note:
+                row["dynamic_factor_note"] = note
             if law.force_scale is not None:
                 row["b_m"] = law.b
             out.append(row)
         return out
+
+    def _kv_note(self, m: int) -> str | None:
+        """Why mesh m has no dynamic factor (an unloaded mesh), or None."""
+        if "force_max" not in self.mesh_stats[m]:
+            return None
+        return dynamic_factor_note(self.system, m)
 
     def mesh_quantities(self, mesh=None) -> dict:
         """The engineering quantities of one mesh (:mod:`geardyn.analysis.engineering`): DTE and
@@ -288,14 +315,31 @@ class Response:
 
     # ---- output --------------------------------------------------------------------------
     def _force_columns(self, t, states):
-        """(names, arrays) of the mesh forces [N] for the files: ``mesh_force`` for a pair,
-        ``mesh_force_<mesh>`` for each mesh of a train; none for nondimensional cases."""
+        """(names, arrays, long names) of the forces [N] for the files: ``mesh_force`` (the
+        model's total mesh force) and ``contact_force`` (the tooth contact force) for a pair,
+        ``mesh_force_<mesh>`` and ``contact_force_<mesh>`` for each mesh of a train; none for
+        nondimensional cases."""
         if self.model.physical is not None:
-            return ["mesh_force"], [self.mesh_force(t, states)]
-        if self.model.is_train:
-            return ([f"mesh_force_{m.name}" for m in self.system.meshes],
-                    [self.mesh_force(t, states, mesh=i) for i in range(len(self.system.meshes))])
-        return [], []
+            meshes = [(0, "")]
+        elif self.model.is_train:
+            meshes = [(i, m.name) for i, m in enumerate(self.system.meshes)]
+        else:
+            return [], [], []
+        names, arrays, long_names = [], [], []
+        for i, name in meshes:
+            tag = f"_{name}" if name else ""
+            of = f" of {name}" if name else ""
+            F = self.mesh_force(t, states, mesh=i)
+            names.append(f"mesh_force{tag}")
+            arrays.append(F)
+            long_names.append(f"dynamic mesh force{of} k(t) f(y) + c y'")
+        for i, name in meshes:
+            tag = f"_{name}" if name else ""
+            of = f" of {name}" if name else ""
+            names.append(f"contact_force{tag}")
+            arrays.append(self.contact_force(t, states, mesh=i))
+            long_names.append(f"tooth contact force{of} (zero in the gap, never pulling)")
+        return names, arrays, long_names
 
     def to_xarray(self):
         """An ``xarray.Dataset`` with the time series, Poincare samples and provenance."""
@@ -308,11 +352,9 @@ class Response:
             data[name] = (("t",), self.states[:, i], {"units": unit, "long_name": name})
             data[f"poincare_{name}"] = (("sample",), self.poincare[:, i],
                                         {"units": unit, "long_name": f"{name} at t = k T"})
-        names, forces = self._force_columns(None, None)
-        _, pforces = self._force_columns(self.poincare_time, self.poincare)
-        for name, F, PF in zip(names, forces, pforces):
-            which = name[len("mesh_force_"):] if name != "mesh_force" else ""
-            what = f"dynamic mesh force{' of ' + which if which else ''}"
+        names, forces, whats = self._force_columns(None, None)
+        _, pforces, _ = self._force_columns(self.poincare_time, self.poincare)
+        for name, F, PF, what in zip(names, forces, pforces, whats):
             data[name] = (("t",), F, {"units": "N", "long_name": what})
             data[f"poincare_{name}"] = (("sample",), PF,
                                         {"units": "N", "long_name": f"{what} at t = k T"})
@@ -393,8 +435,9 @@ class Response:
         return [Path(out_dir) / n for n in names]
 
     def write_csv(self, folder: str | Path) -> None:
-        """timeseries.csv and poincare.csv: columns t, the states (and mesh_force_N); for a
-        train also t_s [s] and mesh_force_<mesh>_N."""
+        """timeseries.csv and poincare.csv: columns t, the states (and mesh_force_N,
+        contact_force_N); for a train also t_s [s], mesh_force_<mesh>_N and
+        contact_force_<mesh>_N."""
         folder = Path(folder)
         for fname, t, X in (("timeseries.csv", self.time, self.states),
                             ("poincare.csv", self.poincare_time, self.poincare)):
@@ -405,7 +448,7 @@ class Response:
                 cols.append(t / self.system.omega_n)
             header += list(self.system.state_names)
             cols += [X[:, i] for i in range(X.shape[1])]
-            names, forces = self._force_columns(t, X)
+            names, forces, _ = self._force_columns(t, X)
             for name, F in zip(names, forces):
                 header.append(f"{name}_N")
                 cols.append(F)

@@ -96,11 +96,16 @@ def run(args) -> int:
 
 
 def _engineering_line(q: dict) -> str:
-    """Dynamic factor, DTE and force range [um, N] and impacts of one mesh, in one line."""
-    parts = [f"dynamic factor K_v = {q['dynamic_factor']:.4g}"]
+    """Dynamic factor, DTE, the mesh and contact force ranges [um, N] and impacts of one mesh,
+    in one line."""
+    kv = q["dynamic_factor"]
+    parts = [f"dynamic factor K_v = {kv:.4g}" if kv == kv else
+             "dynamic factor K_v undefined (the mesh carries no mean load)"]
     if "dte_ptp_um" in q:
         parts.append(f"DTE peak-to-peak {q['dte_ptp_um']:.4g} um")
         parts.append(f"mesh force {q['force_min_N']:.4g}..{q['force_max_N']:.4g} N")
+        parts.append(f"tooth contact force {q['contact_force_min_N']:.4g}.."
+                     f"{q['contact_force_max_N']:.4g} N")
     imp = q["impacts_drive_per_cycle"] + q["impacts_back_per_cycle"]
     if imp > 0:
         v = (f", up to {q['impact_velocity_max_m_s']:.3g} m/s" if "impact_velocity_max_m_s" in q

@@ -77,6 +77,10 @@ class MeshLaw:
         Half backlash [m] (physical cases), the unit of y_m.
     km : float or None
         Mean mesh stiffness [N/m] (physical cases): km b is the unit of F_m.
+    loaded : bool
+        Whether the mesh carries a mean load (False: a branch of a train beyond which no body
+        carries a torque; its static force is zero but for round-off, and its dynamic factor is
+        undefined).
     """
 
     name: str
@@ -92,6 +96,7 @@ class MeshLaw:
     psi: float = 0.0
     b: float | None = None
     km: float | None = None
+    loaded: bool = True
 
     @property
     def force_scale(self) -> float | None:
@@ -138,6 +143,25 @@ class MeshLaw:
         """The nondimensional mesh force k(t) f(y) + 2 xi y' (Eq. 3 over k_m b)."""
         return self.stiffness_ratio(t, omega_m) * self.dead_zone(y) + 2.0 * self.xi * \
             np.asarray(y_dot, dtype=float)
+
+    @staticmethod
+    def contact_force(y, force):
+        """The tooth contact force from the mesh force ``force`` at deflections ``y``: the
+        mesh force where a flank touches and pushes (``max(F, 0)`` on the drive flank y > 1,
+        ``min(F, 0)`` on the back flank y < -1), zero in the gap and where the damping term
+        would pull the touching flanks together (units of ``force``)."""
+        y = np.asarray(y, dtype=float)
+        F = np.asarray(force, dtype=float)
+        return np.where(y > 1.0, np.maximum(F, 0.0), 0.0) + \
+            np.where(y < -1.0, np.minimum(F, 0.0), 0.0)
+
+    @staticmethod
+    def compression(y):
+        """The tooth compression y - clip(y, -1, 1) [units of b]: the deflection beyond the
+        first touch of a flank (y - 1 on the drive flank, y + 1 on the back flank, zero in the
+        gap)."""
+        y = np.asarray(y, dtype=float)
+        return y - np.clip(y, -1.0, 1.0)
 
     def friction_sign(self, t, omega_m: float):
         """+1, or with reversing friction -1 from the pitch phase to the end of each cycle."""

@@ -720,6 +720,12 @@ def accumulate_sample(stats, m, y, yd, kt, ev, p):
     st[S_FSUM2] += F * F
     st[S_FMAX] = max(st[S_FMAX], F)
     st[S_FMIN] = min(st[S_FMIN], F)
+    C = (max(F, 0.0) if y > 1.0 else 0.0) + (min(F, 0.0) if y < -1.0 else 0.0)
+    st[S_CSUM] += C
+    st[S_CSUM2] += C * C
+    st[S_CMAX] = max(st[S_CMAX], C)
+    st[S_CMIN] = min(st[S_CMIN], C)
+    st[S_PSUM] += y - c
     d = y + ev
     st[S_DSUM] += d
     st[S_DSUM2] += d * d

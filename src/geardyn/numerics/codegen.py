@@ -343,6 +343,13 @@ class Generator:
         o(f"{A(SL.S_FSUM2)} += okf * (fd * fd)", I)
         o(f"{A(SL.S_FMAX)} = max({A(SL.S_FMAX)}, fd) if {ok} else {A(SL.S_FMAX)}", I)
         o(f"{A(SL.S_FMIN)} = min({A(SL.S_FMIN)}, fd) if {ok} else {A(SL.S_FMIN)}", I)
+        # the tooth contact force: the mesh force where a flank touches and pushes
+        o(f"cf = (max(fd, 0.0) if {y} > 1.0 else 0.0) + (min(fd, 0.0) if {y} < -1.0 else 0.0)", I)
+        o(f"{A(SL.S_CSUM)} += okf * cf", I)
+        o(f"{A(SL.S_CSUM2)} += okf * (cf * cf)", I)
+        o(f"{A(SL.S_CMAX)} = max({A(SL.S_CMAX)}, cf) if {ok} else {A(SL.S_CMAX)}", I)
+        o(f"{A(SL.S_CMIN)} = min({A(SL.S_CMIN)}, cf) if {ok} else {A(SL.S_CMIN)}", I)
+        o(f"{A(SL.S_PSUM)} += okf * ({y} - cc)", I)
         o(f"dv = {y} + {evc}", I)
         o(f"{A(SL.S_DSUM)} += okf * dv", I)
         o(f"{A(SL.S_DSUM2)} += okf * (dv * dv)", I)

@@ -49,7 +49,12 @@ def mesh_stats(raw: np.ndarray, samples: float, span_time: float | None = None,
             "dte_max": float(raw[SL.S_DMAX]), "dte_min": float(raw[SL.S_DMIN]),
             "impacts_drive": float(raw[SL.S_IMP_DRIVE]),
             "impacts_back": float(raw[SL.S_IMP_BACK]),
-            "impact_velocity_max": float(raw[SL.S_IMP_VMAX])}
+            "impact_velocity_max": float(raw[SL.S_IMP_VMAX]),
+            "contact_force_mean": float(raw[SL.S_CSUM] / cnt),
+            "contact_force_rms": float(math.sqrt(max(raw[SL.S_CSUM2] / cnt, 0.0))),
+            "contact_force_max": float(raw[SL.S_CMAX]),
+            "contact_force_min": float(raw[SL.S_CMIN]),
+            "compression_mean": float(raw[SL.S_PSUM] / cnt)}
 
 
 def series_mesh_stats(system, omega: float, time: np.ndarray, states: np.ndarray) -> list[dict]:
@@ -64,6 +69,8 @@ def series_mesh_stats(system, omega: float, time: np.ndarray, states: np.ndarray
         wm = system.mesh_omega(m, omega)
         y, yd = states[:, iy], states[:, iy + 1]
         F = law.force(time, y, yd, wm)
+        C = law.contact_force(y, F)
+        P = law.compression(y)
         d = y + law.error_value(time, wm)
         mode = np.where(y > 1.0, 1, np.where(y < -1.0, -1, 0))
         left = (mode[:-1] == 0) & (mode[1:] != 0)
@@ -81,7 +88,11 @@ def series_mesh_stats(system, omega: float, time: np.ndarray, states: np.ndarray
                     "dte_mean": float(d.mean()), "dte_rms": float(np.sqrt(np.mean(d * d))),
                     "dte_max": float(d.max()), "dte_min": float(d.min()),
                     "impacts_drive": float(drive.sum()), "impacts_back": float(back.sum()),
-                    "impact_velocity_max": float(v.max()) if v.size else 0.0})
+                    "impact_velocity_max": float(v.max()) if v.size else 0.0,
+                    "contact_force_mean": float(C.mean()),
+                    "contact_force_rms": float(np.sqrt(np.mean(C * C))),
+                    "contact_force_max": float(C.max()), "contact_force_min": float(C.min()),
+                    "compression_mean": float(P.mean())})
     return out
 
 

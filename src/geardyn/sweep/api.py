@@ -232,7 +232,8 @@ def _meta(model, axis, st, groups):
     cfg = json.dumps(model_to_config(model), sort_keys=True, default=str)
     desc = {"config": cfg, "axis": axis["name"], "values": [float(v) for v in axis["values"]],
             "omegas": [float(w) for w in axis["omegas"]], "settings": _jsonable_settings(st),
-            "chunks": [[s.key for s in g] for g in groups], "version": __version__}
+            "chunks": [[s.key for s in g] for g in groups], "version": __version__,
+            "statistics": list(E.STAT_NAMES)}
     h = hashlib.sha256(json.dumps(desc, sort_keys=True).encode()).hexdigest()
     n = len(axis["values"])
     summary = (f"{model.name}: {axis['name']} {axis['values'][0]:g}..{axis['values'][-1]:g} "

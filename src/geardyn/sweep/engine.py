@@ -38,7 +38,8 @@ CHAIN_POINTS = 16
 STAT_NAMES = ("y_mean", "y_rms", "y_std", "y_max", "y_min", "y_ptp", "y_dot_max", "y_dot_min",
               "contact_loss_fraction", "back_contact_fraction", "force_mean", "force_rms",
               "force_max", "force_min", "dte_mean", "dte_rms", "dte_max", "dte_min",
-              "impacts_drive", "impacts_back", "impact_velocity_max")
+              "impacts_drive", "impacts_back", "impact_velocity_max", "contact_force_mean",
+              "contact_force_rms", "contact_force_max", "contact_force_min", "compression_mean")
 
 # the compiled parallel kernels are not meant to be entered by two threads of one process at
 # once (a dask worker may run several tasks in threads): serialise them per process
