@@ -16,7 +16,11 @@ Conventions (SI throughout, converted once, at the end of :meth:`Train.system`):
 * a shaft i -> j carries the torque k (theta_i - theta_j) + c (theta_i' - theta_j'); a rigid
   shaft makes its two bodies one;
 * the input body carries ``input_torque`` (and its harmonics, in orders of the input's
-  rotation), the output body the load that balances it through the ratios.
+  rotation); any body may carry a ``load_torque`` (a power take-off, a second output, drag),
+  which resists its rotation; the output body (``[train] output``) carries the load that
+  balances the input torque and the other loads through the speed ratios. Without an output
+  the loads must balance the input themselves (``sum T_i n_i / n_in = 0`` over the applied
+  mean torques, n_i the nominal speeds), or the train is refused with the imbalance.
 
 The coordinates are the edges' deflections (and the lateral displacements): the train's free
 rigid-body rotation is not a coordinate, and carries no force (the torques balance). The edge
@@ -55,21 +59,25 @@ class LateralSupport:
 
 @dataclass(frozen=True)
 class Gear:
-    """A toothed body: name, teeth, base_radius [m], inertia [kg m^2], optional support."""
+    """A toothed body: name, teeth, base_radius [m], inertia [kg m^2], optional support,
+    load_torque [N m] (a load resisting its rotation: a power take-off, an output, drag)."""
 
     name: str
     teeth: int
     base_radius: float
     inertia: float
     support: LateralSupport | None = None
+    load_torque: float = 0.0
 
 
 @dataclass(frozen=True)
 class Rotor:
-    """A body without teeth (motor, load, flywheel): name, inertia [kg m^2]."""
+    """A body without teeth (motor, load, flywheel): name, inertia [kg m^2], load_torque
+    [N m] (a load resisting its rotation)."""
 
     name: str
     inertia: float
+    load_torque: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -292,12 +300,27 @@ class Train:
             v = getattr(self, role)
             if v is not None and v not in bodies:
                 raise ConfigError(_unknown_body(f"[train] '{role}'", v, bodies))
+        loads = self._given_loads()
+        for name, v in loads.items():
+            if not math.isfinite(v):
+                raise ConfigError(f"{_table_of(self, name)} '{name}': 'load_torque' must be "
+                                  f"finite, got {v!r}")
         if self.input_torque != 0 or self.torque_harmonics:
-            if self.input is None or self.output is None:
+            if self.input is None or (self.output is None and not loads):
                 raise ConfigError("[train]: 'input_torque' needs both 'input' and 'output' (the "
-                                  "body it drives and the body whose load balances it)")
+                                  "body it drives and the body whose load balances it), or "
+                                  "'input' and a 'load_torque' on the bodies that take its power")
             if self.input == self.output:
                 raise ConfigError("[train]: 'input' and 'output' must be different bodies")
+        if self.output is not None and self.output in loads:
+            raise ConfigError(f"{_table_of(self, self.output)} '{self.output}': 'load_torque' "
+                              f"on the [train] output: the output's load is what balances the "
+                              "input torque and the other loads; give the body a "
+                              "'load_torque' and no [train] 'output', or drop its "
+                              "'load_torque'")
+        if self.input is not None and self.input in loads:
+            raise ConfigError(f"{_table_of(self, self.input)} '{self.input}': 'load_torque' "
+                              "on the [train] input: its torque is 'input_torque'")
         # the edges must form a tree over the rigid groups: connected, no loop
         group, ngroups = self._groups()
         parent = list(range(ngroups))
@@ -322,6 +345,96 @@ class Train:
                 raise ConfigError(f"body '{n}' is not connected to '{ref}' (the "
                                   f"{'input' if self.input else 'reference mesh'}) by meshes and "
                                   "shafts")
+        if loads and self.output is None:
+            self._check_balance(loads)
+
+    def _given_loads(self) -> dict[str, float]:
+        """The bodies' ``load_torque`` [N m] where given (nonzero)."""
+        return {b.name: float(b.load_torque) for b in tuple(self.gears) + tuple(self.rotors)
+                if b.load_torque != 0}
+
+    def _check_balance(self, loads: dict) -> None:
+        """Refuse loads that do not balance the input torque through the speed ratios (no
+        output takes the balance): the train would accelerate as a whole."""
+        ratios = self.speed_ratios_unchecked()
+        power_in = self.input_torque * float(ratios[self.input]) if self.input else 0.0
+        taken = {n: L * float(ratios[n]) for n, L in loads.items()}
+        residual = power_in - sum(taken.values())
+        scale = abs(power_in) + sum(abs(v) for v in taken.values())
+        if abs(residual) <= BALANCE_RTOL * scale:
+            return
+        terms = ", ".join(f"{_path_of(self, n)} = {L:g} N m x {_ratio_text(ratios[n])}"
+                          for n, L in loads.items())
+        inp = (f"train.input_torque = {self.input_torque:g} N m at '{self.input}'"
+               if self.input else "no input torque")
+        last = list(loads)[-1]
+        need = (power_in - sum(v for n, v in taken.items() if n != last)) / float(ratios[last])
+        raise ConfigError(
+            f"[train]: the loads do not balance the input torque through the speed ratios: "
+            f"{inp}; {terms} (load x speed over the input's) take "
+            f"{sum(taken.values()):.10g} N m where the input gives {power_in:.10g} N m "
+            f"(imbalance {residual:+.4g} N m at the input, the train would accelerate as a "
+            f"whole); name a [train] 'output' to take the balance, or set "
+            f"{_path_of(self, last)} = {need:.12g} N m")
+
+    def load_torques(self) -> dict[str, float]:
+        """The mean load torque [N m] on every loaded body (positive: resisting its rotation):
+        the given ``load_torque`` values, and the output's, which balances the input torque and
+        the other loads through the speed ratios."""
+        out = self._given_loads()
+        if self.output is not None:
+            out[self.output] = self._output_load()
+        return out
+
+    def _output_load(self) -> float:
+        ratios = self.speed_ratios_unchecked()
+        load = 0.0
+        if self.input is not None:
+            load = self.input_torque * float(ratios[self.input] / ratios[self.output])
+        for n, L in self._given_loads().items():
+            load -= L * float(ratios[n] / ratios[self.output])
+        return load
+
+    def applied_torques(self) -> dict[str, float]:
+        """The mean torque [N m] applied to each body in its direction of rotation: the input
+        torque (positive) and the loads (negative); bodies without one are left out."""
+        out = {n: -L for n, L in self.load_torques().items()}
+        if self.input is not None and self.input_torque != 0:
+            out[self.input] = self.input_torque
+        return out
+
+    def loaded_meshes(self) -> dict[str, bool]:
+        """Whether each mesh carries a mean load: False where the bodies beyond it (on the side
+        away from the input) carry no applied torque, or torques that balance among themselves
+        through the speed ratios (an unloaded branch: its static force is zero but for
+        round-off)."""
+        self.check()
+        group, ngroups = self._groups()
+        applied = self.applied_torques()
+        ratios = self.speed_ratios_unchecked()
+        power = {n: T * float(ratios[n]) for n, T in applied.items()}
+        total = sum(abs(v) for v in power.values())
+        adj = {g: [] for g in range(ngroups)}
+        for kind, name, a, b in self._edges_raw():
+            adj[group[a]].append((name, group[b]))
+            adj[group[b]].append((name, group[a]))
+        ref = group[self.input or self.meshes[0].driving]
+        out = {}
+        for m in self.meshes:
+            gb = group[m.driven]
+            # the component of b without the mesh; the far side is the one without ref
+            seen, todo = {gb}, [gb]
+            while todo:
+                g = todo.pop()
+                for name, h in adj[g]:
+                    if name != m.name and h not in seen:
+                        seen.add(h)
+                        todo.append(h)
+            far = seen if ref not in seen else set(range(ngroups)) - seen
+            far_power = [v for n, v in power.items() if group[n] in far]
+            out[m.name] = bool(far_power) and not (
+                abs(sum(far_power)) <= BALANCE_RTOL * total)
+        return out
 
     def _edges_raw(self):
         out = []
@@ -337,6 +450,10 @@ class Train:
         """Nominal speed of every body over the input body's (the reference mesh's driving
         gear when there is no input), as exact fractions of the tooth numbers."""
         self.check()
+        return self.speed_ratios_unchecked()
+
+    def speed_ratios_unchecked(self) -> dict[str, Fraction]:
+        """:meth:`speed_ratios` of a train whose topology is already checked."""
         group, n = self._groups()
         teeth = {g.name: g.teeth for g in self.gears}
         ref = self.input or self.meshes[0].driving
@@ -446,12 +563,11 @@ class Train:
                 Bn[e, theta(el.upstream)] -= 1.0
                 Bn[e, theta(el.downstream)] += 1.0
         # applied torques on the rotations
-        ratios = self.speed_ratios()
         Tvec = np.zeros(npos)
-        if self.input is not None and self.output is not None:
+        if self.input is not None:
             Tvec[theta(self.input)] += self.input_torque
-            Tvec[theta(self.output)] -= self.input_torque * float(ratios[self.input]
-                                                                 / ratios[self.output])
+        for name, L in self.load_torques().items():
+            Tvec[theta(name)] -= L
         th = slice(nl, npos)
         Iinv = 1.0 / inertia
         H = (G[:, th] * Iinv) @ Bn[:, th].T          # H[e, e'] = sum G_e I^-1 Bn_e'
@@ -490,6 +606,7 @@ class Train:
             np.zeros((len(mesh_idx), 0))
         per = self.periods()
         ref_cycles = per["mesh"][0]
+        loaded = self.loaded_meshes()
         # DOFs: lateral first, then the edges
         dof_names = list(lat_names)
         vel_names = [f"{n[:2]}_dot_{n[3:]}" for n in lat_names]
@@ -512,7 +629,8 @@ class Train:
                     stiffness=tuple((n_, a / el.km, p) for n_, a, p in el.stiffness_series()),
                     error=tuple((n_, a / el.b, p) for n_, a, p in el.error_series()),
                     friction=el.friction, mu=el.mu, pitch_phase=el.pitch_phase,
-                    cycles=per["mesh"][mi], psi=el.phase, b=el.b, km=el.km))
+                    cycles=per["mesh"][mi], psi=el.phase, b=el.b, km=el.km,
+                    loaded=loaded[el.name]))
             else:
                 dof_names.append(f"phi_{el.name}")
                 vel_names.append(f"phi_dot_{el.name}")
@@ -576,6 +694,23 @@ class Train:
         for sh in s.shafts:
             out[sh.name] = float(F[s.edge_position(sh.dof)]) * sh.torque_scale
         return out
+
+
+#: loads that balance the input torque through the speed ratios to this fraction of the
+#: torques' sum (each times its body's speed over the input's) count as balanced
+BALANCE_RTOL = 1e-9
+
+
+def _table_of(train, name) -> str:
+    return "[[gear]]" if name in {g.name for g in train.gears} else "[[rotor]]"
+
+
+def _path_of(train, name) -> str:
+    return f"{'gear' if name in {g.name for g in train.gears} else 'rotor'}.{name}.load_torque"
+
+
+def _ratio_text(r: Fraction) -> str:
+    return f"{r.numerator}/{r.denominator}" if r.denominator != 1 else f"{r.numerator}"
 
 
 def _unknown_body(where, name, bodies) -> str:

@@ -22,10 +22,10 @@ TRAIN_TABLES = ("train", "gear", "rotor", "shaft", "mesh")
 TRAIN_KEYS = {"input": str, "output": str, "input_torque": float, "torque_harmonics": list,
               "name": str}
 GEAR_KEYS = {"name": str, "teeth": int, "base_radius": float, "inertia": float, "mass": float,
-             "kx": float, "ky": float, "cx": float, "cy": float}
+             "kx": float, "ky": float, "cx": float, "cy": float, "load_torque": float}
 GEAR_REQUIRED = ("name", "teeth", "base_radius", "inertia")
 SUPPORT_KEYS = ("mass", "kx", "ky", "cx", "cy")
-ROTOR_KEYS = {"name": str, "inertia": float}
+ROTOR_KEYS = {"name": str, "inertia": float, "load_torque": float}
 SHAFT_KEYS = {"name": str, "between": list, "k": float, "c": float, "rigid": bool}
 MESH_KEYS = {"name": str, "driving": str, "driven": str, "km": float, "ka": float, "phi": float,
              "c": float, "b": float, "ea": float, "eb": float, "phia": float, "phib": float,
@@ -34,7 +34,7 @@ MESH_KEYS = {"name": str, "driving": str, "driven": str, "km": float, "ka": floa
              "phase": float, "line_of_action_deg": float, "beta": float, "H": float}
 MESH_REQUIRED = ("name", "driving", "driven", "km", "c", "b")
 #: units of the numeric keys (for labels and sweep axes)
-UNITS = {"input_torque": "N m", "teeth": "-", "base_radius": "m", "inertia": "kg m^2",
+UNITS = {"input_torque": "N m", "load_torque": "N m", "teeth": "-", "base_radius": "m", "inertia": "kg m^2",
          "mass": "kg", "kx": "N/m", "ky": "N/m", "cx": "N s/m", "cy": "N s/m", "k": "N m/rad",
          "km": "N/m", "ka": "N/m", "phi": "rad", "b": "m", "ea": "m", "eb": "m", "phia": "rad",
          "phib": "rad", "mu": "-", "gap_stiffness_ratio": "-", "pitch_phase": "rad",
@@ -115,13 +115,15 @@ def train_from_config(cfg: dict, name: str = "train") -> Train:
             support = LateralSupport(mass=d["mass"], kx=d["kx"], ky=d["ky"],
                                      cx=d.get("cx", 0.0), cy=d.get("cy", 0.0))
         gears.append(Gear(name=d["name"], teeth=d["teeth"], base_radius=d["base_radius"],
-                          inertia=d["inertia"], support=support))
+                          inertia=d["inertia"], support=support,
+                          load_torque=d.get("load_torque", 0.0)))
     rotors = []
     for i, r in enumerate(_list(cfg, "rotor")):
         where = f"[[rotor]] #{i + 1}" if not isinstance(r, dict) or "name" not in r \
             else f"[[rotor]] '{r['name']}'"
         d = _table(where, r, ROTOR_KEYS, ("name", "inertia"))
-        rotors.append(Rotor(name=d["name"], inertia=d["inertia"]))
+        rotors.append(Rotor(name=d["name"], inertia=d["inertia"],
+                            load_torque=d.get("load_torque", 0.0)))
     shafts = []
     for i, s in enumerate(_list(cfg, "shaft")):
         where = f"[[shaft]] #{i + 1}" if not isinstance(s, dict) or "name" not in s \
