@@ -154,19 +154,32 @@ def zero_one_note(samples: int) -> str | None:
             "K near 1)")
 
 
-def impact_regime(contact_loss_fraction: float, back_contact_fraction: float) -> str:
-    """``no-impact`` (the teeth never separate), ``single-sided`` (they separate but never touch
-    the back flank), or ``double-sided`` (they also strike the back flank).
+#: a contact fraction within this of 0 or 1 is taken as 0 or 1: the fractions are step counts
+#: over the steps or located event times over the kept time, so "never" and "always" come back
+#: as 2e-16 or 0.9999999999999998 (one step in 10^10 is below every run's resolution)
+FRACTION_TOL = 1e-10
 
-    The fractions are of the kept time: in the gap |y| <= b, and on the back flank y < -b.
+#: the impact regimes in the order of their severity
+IMPACT_REGIMES = ("no-contact", "no-impact", "single-sided", "double-sided")
+
+
+def impact_regime(contact_loss_fraction: float, back_contact_fraction: float) -> str:
+    """``no-contact`` (the teeth never touch: an unloaded mesh in free flight), ``no-impact``
+    (they never separate), ``single-sided`` (they separate but never touch the back flank), or
+    ``double-sided`` (they also strike the back flank); ``failed`` for a non-finite fraction.
+
+    The fractions are of the kept time: in the gap |y| <= b, and on the back flank y < -b; each
+    within :data:`FRACTION_TOL` of 0 or 1 counts as 0 or 1 (round-off of "never" and "always").
     """
     if not (math.isfinite(contact_loss_fraction) and math.isfinite(back_contact_fraction)):
         return "failed"
-    drive = 1.0 - contact_loss_fraction - back_contact_fraction
-    if contact_loss_fraction <= 0.0:
+    gap = contact_loss_fraction
+    back = back_contact_fraction if back_contact_fraction > FRACTION_TOL else 0.0
+    drive = 1.0 - gap - back
+    if gap <= FRACTION_TOL:
         return "no-impact"
-    if back_contact_fraction > 0.0 and drive > 0.0:
+    if drive <= FRACTION_TOL and back <= 0.0:
+        return "no-contact"  # never in contact at all: free flight, no impact
+    if back > 0.0 and drive > FRACTION_TOL:
         return "double-sided"
-    if back_contact_fraction <= 0.0 and drive <= 0.0:
-        return "no-impact"  # never in contact at all: free flight, no impact
     return "single-sided"

@@ -9,8 +9,8 @@ import numpy as np
 from .common import fit_title, new_figure
 
 #: impact regimes in the order of their colour codes, with their colours
-REGIMES = (("no-impact", "#b9dfb0"), ("single-sided", "#f6c667"), ("double-sided", "#e0605a"),
-           ("failed", "#9a9a9a"))
+REGIMES = (("no-contact", "#cfe3f3"), ("no-impact", "#b9dfb0"), ("single-sided", "#f6c667"),
+           ("double-sided", "#e0605a"), ("failed", "#9a9a9a"))
 HATCH = "///"
 NOT_PERIODIC = "not periodic (quasi-periodic, chaotic or non-periodic)"
 
@@ -68,8 +68,8 @@ def not_periodic(ds) -> np.ndarray:
 
 
 def plot_regime_map(ds, quantity: str | None = None, fig=None, ax=None):
-    """The impact regime over the grid (no-impact / single-sided / double-sided, grey where a
-    point failed; for a train the worst of its meshes), hatched where the response is not
+    """The impact regime over the grid (no-contact / no-impact / single-sided / double-sided,
+    grey where a point failed; for a train the worst of its meshes), hatched where the response is not
     periodic, and labelled contour lines of
     ``quantity`` (default: ``dynamic_factor`` for a physical case, ``y_rms`` otherwise; for a
     train its largest value over the meshes). Returns the Figure."""
@@ -104,7 +104,11 @@ def plot_regime_map(ds, quantity: str | None = None, fig=None, ax=None):
         values = np.nanmax(var.transpose("value", "param", "mesh").values, axis=-1)
         over = ", largest over the meshes"
     Z = np.ma.masked_invalid(np.asarray(values, dtype=float))
-    handles = [Patch(facecolor=c, edgecolor="0.4", label=r) for r, c in REGIMES[:3]]
+    # the three regimes of a loaded mesh always; no-contact (an unloaded mesh that never
+    # touches) where it occurs
+    handles = [Patch(facecolor=c, edgecolor="0.4", label=r) for r, c in REGIMES[1:4]]
+    if np.any(codes == 0):
+        handles.insert(0, Patch(facecolor=REGIMES[0][1], edgecolor="0.4", label=REGIMES[0][0]))
     if np.any(codes == len(REGIMES) - 1):
         handles.append(Patch(facecolor=REGIMES[-1][1], edgecolor="0.4", label="failed"))
     handles.append(Patch(facecolor="white", edgecolor="0.2", hatch=HATCH, label=NOT_PERIODIC))

@@ -195,8 +195,9 @@ def train_meshes(ds, var: str = "poincare_y") -> list[str]:
     return [str(m) for m in ds["mesh"].values if f"{var}_{m}" in ds]
 
 
-REGIME_DOC = ("no-impact (teeth never separate) | single-sided (separate, no back-flank "
-              "contact) | double-sided (back-flank impacts)")
+REGIME_DOC = ("no-contact (teeth never touch: an unloaded mesh) | no-impact (teeth never "
+              "separate) | single-sided (separate, no back-flank contact) | double-sided "
+              "(back-flank impacts)")
 
 
 def _impact_regimes(stats, col, failed, m: int) -> np.ndarray:
