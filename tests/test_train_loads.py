@@ -208,7 +208,9 @@ def test_coast_drive_dynamic_factor_is_the_back_flanks():
     assert d["dynamic_factor"] > 1.05
     assert c["dynamic_factor"] == pytest.approx(d["dynamic_factor"], rel=1e-9)
     assert c["contact_force_min_N"] == pytest.approx(-d["contact_force_max_N"], rel=1e-9)
-    assert c["contact_force_max_N"] == 0.0 and c["impact_regime"] == "no-impact"
+    # the signed series mirrored: the coast drive's largest is minus the drive's smallest
+    assert c["contact_force_max_N"] == pytest.approx(-d["contact_force_min_N"], rel=1e-9)
+    assert c["contact_force_max_N"] < 0 and c["impact_regime"] == "no-impact"
 
 
 # ---- the contact force and the tooth compression --------------------------------------------

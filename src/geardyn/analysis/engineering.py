@@ -17,6 +17,9 @@ From a mesh's statistics over the kept window (:func:`geardyn.numerics.result.me
   pulls; the **tooth contact force** is that force where a flank touches and pushes
   (max(F, 0) for y > 1, min(F, 0) for y < -1: positive on the drive flank, negative on the back
   flank), zero in the gap: what a tooth carries;
+* the contact force's statistics are those of its signed series: ``contact_force_max`` is the
+  drive flank's largest (negative only in permanent back-flank contact), ``contact_force_min``
+  the back flank's largest as a negative number (positive in permanent drive-flank contact);
 * the dynamic factor ``K_v = F_max / F_static`` compares the largest contact force on the flank
   that carries the load with the mesh force of the mean load at rest (the static equilibrium
   of the assembled system): the drive flank's largest for F_static > 0, the back flank's for a
@@ -56,10 +59,10 @@ PHYSICAL_QUANTITIES = {
     "force_min_N": ("N", "smallest dynamic mesh force k(t) f(y) + c y'"),
     "force_mean_N": ("N", "mean dynamic mesh force k(t) f(y) + c y'"),
     "force_rms_N": ("N", "rms dynamic mesh force k(t) f(y) + c y'"),
-    "contact_force_max_N": ("N", "largest tooth contact force on the drive flank (the mesh "
-                            "force where a flank touches and pushes, zero in the gap)"),
-    "contact_force_min_N": ("N", "largest tooth contact force on the back flank, negative (0: "
-                            "the back flank never carries)"),
+    "contact_force_max_N": ("N", "largest tooth contact force (the mesh force where a flank "
+                            "touches and pushes, zero in the gap; positive on the drive flank)"),
+    "contact_force_min_N": ("N", "smallest tooth contact force (negative: the back flank's "
+                            "largest; >= 0 where the back flank never carries)"),
     "contact_force_mean_N": ("N", "mean tooth contact force"),
     "contact_force_rms_N": ("N", "rms tooth contact force"),
     "dynamic_factor": ("1", "dynamic factor K_v = F_max / F_static of the contact force on the "
@@ -72,8 +75,8 @@ PHYSICAL_QUANTITIES = {
 NONDIMENSIONAL_QUANTITIES = {
     "dynamic_factor": ("1", "dynamic factor K_v = F_max / F_static of the contact force on the "
                        "loaded flank (NaN: the mesh carries no mean load)"),
-    "contact_force_max": ("k_m b", "largest tooth contact force on the drive flank"),
-    "contact_force_min": ("k_m b", "largest tooth contact force on the back flank, negative"),
+    "contact_force_max": ("k_m b", "largest tooth contact force (positive: the drive flank)"),
+    "contact_force_min": ("k_m b", "smallest tooth contact force (negative: the back flank)"),
     "impacts_drive_per_cycle": ("1/mesh cycle", "re-contacts on the drive flank per mesh cycle"),
     "impacts_back_per_cycle": ("1/mesh cycle", "impacts on the back flank per mesh cycle"),
     "impact_velocity_max": ("b wn", "largest re-contact velocity |y'| (nondimensional)"),
@@ -109,8 +112,9 @@ def dynamic_factor(law, st: dict, F_static: float) -> float:
     flank's for F_static > 0, the back flank's for a coast drive), NaN without a mean load."""
     if not is_loaded(law, F_static):
         return math.nan
-    peak = st["contact_force_max"] if F_static > 0 else st["contact_force_min"]
-    return float(peak / F_static)
+    if F_static > 0:  # the drive flank's largest (0 if it never carries)
+        return float(max(st["contact_force_max"], 0.0) / F_static)
+    return float(min(st["contact_force_min"], 0.0) / F_static)
 
 
 def dynamic_factor_note(system, m: int, F_static: float | None = None) -> str | None:
@@ -197,8 +201,8 @@ def quantity_arrays(systems, stats: np.ndarray, stat_names, periods: int) -> dic
         return stats[..., col[name]]
     cycles, Fs, um, N, vs, c0 = (sc[..., j] for j in range(6))
     with np.errstate(invalid="ignore", divide="ignore"):
-        kv = np.where(Fs > 0, S("contact_force_max") / Fs,
-                      np.where(Fs < 0, S("contact_force_min") / Fs, np.nan))
+        kv = np.where(Fs > 0, np.maximum(S("contact_force_max"), 0.0) / Fs,
+                      np.where(Fs < 0, np.minimum(S("contact_force_min"), 0.0) / Fs, np.nan))
         out = {"dynamic_factor": kv,
                "impacts_drive_per_cycle": S("impacts_drive") / (periods * cycles),
                "impacts_back_per_cycle": S("impacts_back") / (periods * cycles)}

@@ -23,7 +23,7 @@ CURVE_PAPER_RPM = (1500.0, 12000.0)
 BIFURCATION_PAPER_RPM = (2500.0, 10000.0)
 
 #: the report's wording of :func:`geardyn.analysis.classify.impact_regime`'s labels
-IMPACT_WORDING = {"no-contact": "no tooth contact", "no-impact": "no impacts",
+IMPACT_WORDING = {"no-contact": "no impacts (no tooth contact)", "no-impact": "no impacts",
                   "single-sided": "single-sided impacts", "double-sided": "double-sided impacts",
                   "failed": "impact regime undetermined"}
 
