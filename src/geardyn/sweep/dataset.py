@@ -188,8 +188,9 @@ def assemble(axis: dict, directions: list[str], settings: dict, results: dict, m
     return xr.Dataset(data, coords=coords, attrs=meta["attrs"])
 
 
-REGIME_DOC = ("no-impact (teeth never separate) | single-sided (separate, no back-flank "
-              "contact) | double-sided (back-flank impacts)")
+REGIME_DOC = ("no-contact (teeth never touch: an unloaded mesh) | no-impact (teeth never "
+              "separate) | single-sided (separate, no back-flank contact) | double-sided "
+              "(back-flank impacts)")
 
 
 def _impact_regimes(stats, col, failed, m: int) -> np.ndarray:
