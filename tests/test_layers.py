@@ -14,9 +14,8 @@ from pathlib import Path
 SRC = Path(__file__).resolve().parents[1] / "src" / "geardyn"
 
 LAYERS = ["base", "model", "numerics", "analyses", "interfaces"]
-ANALYSES = ("simulate", "modes", "analysis", "sweep", "continuation", "paper", "regime_map",
-            "basins", "attractors", "explore_model")
-INTERFACES = ("cli", "commands", "plots", "report", "explore", "explorer", "reprs", "__main__")
+ANALYSES = ("simulate", "modes", "analysis", "sweep", "continuation", "paper", "basins")
+INTERFACES = ("cli", "commands", "plots", "report", "explorer", "reprs")
 
 
 def layer_of(module: str) -> str:
@@ -126,15 +125,8 @@ def test_lazy_upward_imports_only_into_the_interface_layer():
     assert not bad, "\n".join(bad)
 
 
-def test_no_import_cycle_at_module_level():
-    mods = dict(modules())
-    names = set(mods)
-    graph = {m: {_known(i, names) for i, _ in imports(m, p, top_only=True)} - {m}
-             for m, p in mods.items()}
-    # a package imports its submodules and they import their siblings: cycles through a
-    # package's __init__ re-exports are the package's own, so leave the packages out
-    graph = {m: {t for t in ts if not (SRC.parent / Path(*t.split("."))).is_dir()}
-             for m, ts in graph.items() if not (SRC.parent / Path(*m.split("."))).is_dir()}
+def _cycles(graph: dict) -> list[list[str]]:
+    """The cycles a depth-first search of ``graph`` (module -> imported modules) closes."""
     state, stack, cycles = {}, [], []
 
     def dfs(m):
@@ -150,7 +142,42 @@ def test_no_import_cycle_at_module_level():
     for m in sorted(graph):
         if m not in state:
             dfs(m)
+    return cycles
+
+
+def _graph(top_only: bool) -> dict:
+    mods = dict(modules())
+    names = set(mods)
+    graph = {m: {_known(i, names) for i, _ in imports(m, p, top_only=top_only)} - {m}
+             for m, p in mods.items()}
+    # a package imports its submodules and they import their siblings: cycles through a
+    # package's __init__ re-exports are the package's own, so leave the packages out
+    return {m: {t for t in ts if not (SRC.parent / Path(*t.split("."))).is_dir()}
+            for m, ts in graph.items() if not (SRC.parent / Path(*m.split("."))).is_dir()}
+
+
+def test_no_import_cycle_at_module_level():
+    cycles = _cycles(_graph(top_only=True))
     assert not cycles, "\n".join(" -> ".join(c) for c in cycles)
+
+
+def test_no_import_cycle_counting_imports_inside_functions():
+    """A function-level import is an import too: a module that a lower one reaches from inside
+    a function must not reach back (a result's ``.plot()`` loads the figures, so the figures
+    take what they read of a result from a module below it, never the analysis itself)."""
+    cycles = _cycles(_graph(top_only=False))
+    assert not cycles, "\n".join(" -> ".join(c) for c in cycles)
+
+
+def test_the_layer_lists_name_only_what_exists():
+    for name in ANALYSES + INTERFACES:
+        assert (SRC / name).is_dir() or (SRC / f"{name}.py").is_file(), \
+            f"tests/test_layers.py lists geardyn.{name}, which does not exist"
+
+
+def test_the_cycle_check_would_catch_a_cycle():
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == [["a", "b", "c", "a"]]
+    assert _cycles({"a": {"b"}, "b": set()}) == []
 
 
 def test_the_layer_rules_would_catch_an_upward_import(tmp_path):

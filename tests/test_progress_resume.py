@@ -98,8 +98,8 @@ def test_simulate_command_shows_a_bar_on_a_terminal_only(tmp_path, monkeypatch, 
 # ---- basins --resume ---------------------------------------------------------------------
 def _stop_after_chunks(monkeypatch, n):
     """KeyboardInterrupt once n chunks have finished (and been stored)."""
-    from geardyn.sweep import api
-    real = api._finish
+    from geardyn.sweep import runner
+    real = runner.finish
     count = [0]
 
     def finish(res, store, results, prog):
@@ -107,7 +107,7 @@ def _stop_after_chunks(monkeypatch, n):
         count[0] += 1
         if count[0] == n:
             raise KeyboardInterrupt
-    monkeypatch.setattr(api, "_finish", finish)
+    monkeypatch.setattr(runner, "finish", finish)
 
 
 KW = dict(omega=0.6, grid=(30, 20), periods=30, transient=60, samples=16, workers=1)

@@ -38,6 +38,7 @@ from .numerics import integrators
 from .numerics.memory import check_memory
 from .sweep import engine as E
 from .sweep.api import method_settings
+from .sweep.runner import Progress, run_dask, run_local
 
 D = settings.BASINS
 DEFAULT_PERIODS = D["periods"]
@@ -169,16 +170,16 @@ def run_chunks(groups, n_lanes: int, workers=None, scheduler=None, progress=None
     ``out_dir`` (and ``meta``: the plan's ``hash`` and ``summary``) each finished chunk is kept
     in ``out_dir/chunks`` as the sweeps keep theirs, and with ``resume`` the chunks already
     there are loaded instead of run (:func:`geardyn.sweep.api.run_plan`)."""
-    from .sweep.api import _Progress, _run_dask, _run_local, run_plan
+    from .sweep.api import run_plan
     results: dict = {}
     if out_dir is not None:
         results = run_plan(groups, meta, groups[0][0].method, n_lanes, progress=progress,
                            out_dir=out_dir, resume=resume, scheduler=scheduler,
                            workers=workers)
     elif scheduler is not None:
-        _run_dask(groups, results, None, _Progress(progress, n_lanes), scheduler)
+        run_dask(groups, results, None, Progress(progress, n_lanes), scheduler)
     else:
-        _run_local(groups, results, None, _Progress(progress, n_lanes), workers,
+        run_local(groups, results, None, Progress(progress, n_lanes), workers,
                    groups[0][0].method)
     first = next(iter(results.values()))
     out = {k: np.empty((n_lanes,) + first[k].shape[1:], dtype=first[k].dtype)
@@ -190,21 +191,13 @@ def run_chunks(groups, n_lanes: int, workers=None, scheduler=None, progress=None
     return out
 
 
-def column_ptp(stats) -> np.ndarray:
-    """(L, 2 nmesh): each mesh's y and y' peak-to-peak over the kept periods."""
-    c = {n: i for i, n in enumerate(E.STAT_NAMES)}
-    y = stats[:, :, c["y_ptp"]]
-    yd = stats[:, :, c["y_dot_max"]] - stats[:, :, c["y_dot_min"]]
-    return np.stack([y, yd], axis=2).reshape(stats.shape[0], -1)
-
-
 def plan_meta(model, omega, plane, rng, grid, st, groups) -> dict:
     """The ``hash`` (of everything that changes a number: the case, the operating point, the
     plane, range and grid, the integration settings, the chunks, the version) and ``summary``
     of a basins run, which tag its finished chunks for ``resume``."""
     import hashlib
 
-    from . import __version__
+    from ._version import __version__
     from .model.config import model_to_config
     desc = {"analysis": "basins",
             "config": json.dumps(model_to_config(model), sort_keys=True, default=str),
@@ -440,7 +433,7 @@ class Basins:
         """The grid (``attractor`` label per start, its period, y_rms and y_ptp) and the
         attractors (dimension ``attractor_id``, with their Poincare points, NaN-padded)."""
         import xarray as xr
-        from . import __version__
+        from ._version import __version__
         from .model.config import model_to_config
         pa, pb = self.plane
         da, db = f"start_{pa}", f"start_{pb}"
@@ -639,7 +632,7 @@ def basins(model, *, omega=None, speed=None, plane=None, range=None,  # noqa: A0
     lanes = run_chunks(groups, total, workers, scheduler, progress, meta=meta, out_dir=out_dir,
                        resume=resume)
     t2 = time.perf_counter()
-    ident = AT.identify(lanes["poincare"], column_ptp(lanes["stats"]), lanes["failed"])
+    ident = AT.identify(lanes["poincare"], E.column_ptp(lanes["stats"]), lanes["failed"])
     t3 = time.perf_counter()
     cols = E._columns(system)
     runs = {a.representative: _classification_run(model, op.omega,

@@ -23,6 +23,7 @@ from ..numerics.memory import check_memory
 from ..model.params import Model
 from . import engine as E
 from .dataset import assemble
+from .runner import Progress, run_dask, run_local
 from .store import ChunkStore
 
 DIRECTIONS = ("independent", "up", "down", "both")
@@ -255,118 +256,6 @@ def _meta(model, axis, st, groups):
 
 
 # ---- execution ------------------------------------------------------------------------------
-class _Progress:
-    def __init__(self, callback, total):
-        self.cb, self.total, self.done = callback, total, 0
-
-    def add(self, n):
-        self.done += n
-        if self.cb is not None:
-            self.cb(self.done, self.total)
-
-
-def _finish(res, store, results, prog):
-    results[res["key"]] = res
-    if store is not None:
-        store.save(res)
-    prog.add(len(res["indices"]))
-
-
-def _run_local(groups, results, store, prog, workers, method):
-    import numba
-    prev_threads = numba.get_num_threads()
-    if workers is not None:
-        numba.set_num_threads(min(workers, numba.config.NUMBA_NUM_THREADS))
-    try:
-        chained = groups and groups[0][0].chained
-        pending = [[s for s in g if s.key not in results] for g in groups]
-        pending = [g for g in pending if g]
-        if not chained and not integrators.runs_lanes(method) and (workers or os.cpu_count() or 1) > 1 \
-                and len(pending) > 1:
-            _run_pool(pending, results, store, prog, workers or os.cpu_count())
-            return
-        for g in pending:
-            if chained:
-                starts = [results.get(_prev_key(s.key)) for s in g]
-            else:
-                starts = None
-            for res in E.compute_chunks(g, starts):
-                _finish(res, store, results, prog)
-    finally:
-        numba.set_num_threads(prev_threads)
-
-
-def _run_pool(pending, results, store, prog, workers):
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-    # fork where there is one: the adaptive kernel is serial (it never enters the OpenMP pool,
-    # which does not survive a fork), the children start at once with the compiled code
-    # loaded, and a script without an ``if __name__ == "__main__"`` guard still works
-    methods = mp.get_all_start_methods()
-    ctx = mp.get_context("fork" if "fork" in methods else "spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
-        futs = [ex.submit(E.compute_chunk, s, None) for g in pending for s in g]
-        try:
-            for f in as_completed(futs):
-                _finish(f.result(), store, results, prog)
-        except KeyboardInterrupt:
-            # Ctrl-C or SIGTERM: stop the workers now rather than after their chunks (they hold
-            # nothing to clean up; the finished chunks are on disk already). The pool then
-            # fails every future itself (cancelling them too would race with that)
-            procs = getattr(ex, "_processes", None) or {}
-            for proc in list(procs.values()):
-                proc.kill()
-            raise
-        except BaseException:
-            for f in futs:
-                f.cancel()
-            raise
-
-
-def _prev_key(key: str) -> str | None:
-    d, c = key.rsplit("-", 1)
-    c = int(c)
-    return None if c == 0 else f"{d}-{c - 1:04d}"
-
-
-def _run_dask(groups, results, store, prog, scheduler):
-    try:
-        from distributed import Client, as_completed
-    except ImportError:
-        raise ConfigError("--scheduler needs dask.distributed: pip install 'geardyn[dask]'") \
-            from None
-    own = not hasattr(scheduler, "submit")
-    try:
-        client = Client(scheduler, timeout="20s") if own else scheduler
-    except (OSError, TimeoutError) as e:
-        raise ConfigError(f"cannot reach the dask scheduler at {scheduler!r}: {e}") from None
-    try:
-        futures = []
-        chained = groups[0][0].chained
-        if not chained:
-            for g in groups:
-                for s in g:
-                    if s.key not in results:
-                        futures.append(client.submit(E.compute_chunk, s, None, pure=False))
-        else:
-            prev = {}  # by chain: the key less its chunk number (a sweep: the direction)
-            for g in groups:
-                for s in g:
-                    chain = s.key.rsplit("-", 1)[0]
-                    if s.key in results:
-                        prev[chain] = results[s.key]
-                        continue
-                    f = client.submit(E.compute_chunk, s, prev.get(chain), pure=False)
-                    prev[chain] = f
-                    futures.append(f)
-        for f in as_completed(futures):
-            _finish(f.result(), store, results, prog)
-            f.release()
-    finally:
-        if own:
-            client.close()
-
-
 # ---- public API ---------------------------------------------------------------------------
 def sweep(model, *, omega=None, speed=None, param=None, at_omega=None, at_speed=None,
           direction="independent", periods=800, transient=None, samples=None, method="rk4",
@@ -503,14 +392,14 @@ def run_plan(groups, meta, method, total, *, progress=None, out_dir=None, resume
                     r = store.load(s.key)
                     if r is not None:
                         results[s.key] = r
-        prog = _Progress(progress, total)
+        prog = Progress(progress, total)
         resumed = sum(len(r["indices"]) for r in results.values())
         if resumed:
             prog.add(resumed)
         if scheduler is not None:
-            _run_dask(groups, results, store, prog, scheduler)
+            run_dask(groups, results, store, prog, scheduler)
         else:
-            _run_local(groups, results, store, prog, workers, method)
+            run_local(groups, results, store, prog, workers, method)
         ok = True
     finally:
         # the lock released; after a failure nothing left behind unless some chunk finished

@@ -392,7 +392,6 @@ def save(ds, out_dir: str | Path, fmt: str = "netcdf", plots: bool = True,
         else:
             names += [p.name for p in write_csv(ds, stage, prefix)]
             if "attractor" in ds.dims:  # a multi-start sweep
-                from .multistart import write_attractors_csv
                 names.append(write_attractors_csv(ds, stage).name)
         if plots:
             for fname, fn in (("bifurcation.png", P.plot_bifurcation),
@@ -411,3 +410,25 @@ def save(ds, out_dir: str | Path, fmt: str = "netcdf", plots: bool = True,
 def config_of(ds) -> dict:
     """The config the sweep was made with (from ``attrs["config_json"]``)."""
     return json.loads(ds.attrs["config_json"])
+
+
+def write_attractors_csv(ds, folder) -> Path:
+    """``attractors.csv``: a row per point and attractor (swept value, attractor, track,
+    classification, period, share, y_max, y_min, y_rms, impact regime)."""
+    path = Path(folder) / "attractors.csv"
+    name = ds["value"].attrs.get("name", "value")
+    cols = ("attractor_track", "attractor_classification", "attractor_period",
+            "attractor_share", "attractor_y_max", "attractor_y_min", "attractor_y_rms",
+            "attractor_impact_regime")
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow([name, "attractor", "track", "classification", "period", "share", "y_max",
+                    "y_min", "y_rms", "impact_regime"])
+        for di in range(ds.sizes["direction"]):
+            for i, v in enumerate(ds["value"].values):
+                for a in range(int(ds["n_attractors"].values[di, i])):
+                    row = [ds[c].values[di, i, a] for c in cols]
+                    w.writerow([repr(float(v)), a] + [
+                        repr(float(x)) if isinstance(x, (float, np.floating)) else str(x)
+                        for x in row])
+    return path

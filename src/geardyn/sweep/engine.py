@@ -249,3 +249,11 @@ def compute_chunk(spec: ChunkSpec, start=None) -> dict:
     ``start``: for a chain chunk, the previous chunk's result (or a state, or None).
     """
     return compute_chunks([spec], [start])[0]
+
+
+def column_ptp(stats) -> np.ndarray:
+    """(L, 2 nmesh): each mesh's y and y' peak-to-peak over the kept periods."""
+    c = {n: i for i, n in enumerate(STAT_NAMES)}
+    y = stats[:, :, c["y_ptp"]]
+    yd = stats[:, :, c["y_dot_max"]] - stats[:, :, c["y_dot_min"]]
+    return np.stack([y, yd], axis=2).reshape(stats.shape[0], -1)

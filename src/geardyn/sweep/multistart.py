@@ -14,9 +14,7 @@ attractor from one point to the next by the distance of their Poincare sets.
 
 from __future__ import annotations
 
-import csv
 import math
-from pathlib import Path
 
 import numpy as np
 
@@ -25,6 +23,8 @@ from ..analysis import attractors as AT
 from ..analysis.classify import classify, impact_regime, zero_one_K
 from ..numerics import integrators
 from . import engine as E
+from .dataset import assemble as assemble_plain
+from .dataset import write_attractors_csv  # noqa: F401  (multistart.write_attractors_csv)
 
 #: two attractors of neighbouring points are one when their Poincare sets lie within this
 #: fraction of the amplitude (:func:`geardyn.analysis.attractors.set_distance`)
@@ -96,8 +96,7 @@ def _lanes(results, n_lanes):
 
 def _point_attractors(P, stats, failed, lyap, st, omega, ref_cycles):
     """The attractors of one point's K lanes: (labels, list of dicts)."""
-    from ..basins import column_ptp
-    ident = AT.identify(P, column_ptp(stats), failed)
+    ident = AT.identify(P, E.column_ptp(stats), failed)
     col = {n: i for i, n in enumerate(E.STAT_NAMES)}
     out = []
     kept = st["periods"] * 2 * math.pi * ref_cycles / omega
@@ -163,7 +162,6 @@ def assemble(axis, st, results, meta):
     """The sweep Dataset of a multi-start sweep: the plain sweep's variables from start 0 of
     every point, and the attractors (dimension ``attractor``, NaN-padded) and the starts'
     labels (dimension ``start``)."""
-    from .dataset import assemble as assemble_plain
     K = st["starts"]
     n = len(axis["values"])
     L = _lanes(results, n * K)
@@ -254,25 +252,3 @@ def assemble(axis, st, results, meta):
                      {"units": "b wn", "long_name": "initial y'"}))
     ds.attrs["starts"] = K
     return ds
-
-
-def write_attractors_csv(ds, folder) -> Path:
-    """``attractors.csv``: a row per point and attractor (swept value, attractor, track,
-    classification, period, share, y_max, y_min, y_rms, impact regime)."""
-    path = Path(folder) / "attractors.csv"
-    name = ds["value"].attrs.get("name", "value")
-    cols = ("attractor_track", "attractor_classification", "attractor_period",
-            "attractor_share", "attractor_y_max", "attractor_y_min", "attractor_y_rms",
-            "attractor_impact_regime")
-    with open(path, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow([name, "attractor", "track", "classification", "period", "share", "y_max",
-                    "y_min", "y_rms", "impact_regime"])
-        for di in range(ds.sizes["direction"]):
-            for i, v in enumerate(ds["value"].values):
-                for a in range(int(ds["n_attractors"].values[di, i])):
-                    row = [ds[c].values[di, i, a] for c in cols]
-                    w.writerow([repr(float(v)), a] + [
-                        repr(float(x)) if isinstance(x, (float, np.floating)) else str(x)
-                        for x in row])
-    return path
