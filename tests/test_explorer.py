@@ -128,6 +128,184 @@ def test_speed_axis_and_ranges():
     assert d["periods"] == max(20, math.ceil(200 / cycles))
 
 
+def _primary_resonances(model, cycles_per_rev):
+    """The input speeds [rpm] where a tooth-passing frequency (``cycles_per_rev`` cycles per
+    input revolution) meets a natural frequency of geardyn.modes, up to its Campbell range."""
+    from geardyn.modes import modes
+    md = modes(model)
+    return sorted(60.0 * f / cycles_per_rev for f in md.frequency_hz
+                  if 60.0 * f / cycles_per_rev <= md.speed_range[1])
+
+
+def test_a_trains_defaults_span_its_resonance_speeds():
+    """The idler train: both meshes pass 23 teeth per pinion revolution; its primary resonances
+    (3474 .. 19977 rpm) and its example speed (3000 rpm) lie in the strip's default range,
+    which is no longer w_bar 0.5 .. 3.5 of the reference mesh (8470 .. 59400 rpm); without a
+    [simulation] speed the explorer starts at the lowest resonance, with one at that speed."""
+    train = geardyn.load(str(EXAMPLES / "idler_train.toml"))
+    ax = C.speed_axis(train)
+    res = _primary_resonances(train, 23.0)
+    assert len(res) == 4
+    point = C.default_point(train, ax)
+    lo, hi = C.strip_range(train, ax, point)
+    assert lo <= 0.8 * res[0] < 3000.0 < res[0] and res[-1] < hi <= 1.21 * res[-1]
+    assert lo < 0.5 * train.speed_from_omega(0.5)  # the old range missed the resonances
+    assert point == pytest.approx(res[0], rel=1e-12)
+    assert res == pytest.approx(C.resonance_speeds(train), rel=1e-12)
+    cfg = dict(train.config, simulation={"speed": 3000.0})
+    at_3000 = geardyn.load(cfg)
+    assert C.default_point(at_3000, ax) == 3000.0
+    lo, hi = C.strip_range(at_3000, ax, 3000.0)
+    assert lo <= 0.8 * 3000.0 and hi >= res[-1]
+    # a pair keeps the seed paper's w_bar range
+    paper = geardyn.load("paper")
+    assert C.strip_range(paper, C.speed_axis(paper), 9000.0) == C.strip_range(
+        paper, C.speed_axis(paper), C.default_point(paper, C.speed_axis(paper)))
+
+
+def _settled_cli_warnings(**kwargs) -> list[str]:
+    """The warnings geardyn.simulate gives for a run (what geardyn simulate prints)."""
+    import warnings
+    with warnings.catch_warnings(record=True) as rec:
+        warnings.simplefilter("always")
+        geardyn.simulate(**kwargs)
+    out = []
+    for w in rec:
+        if str(w.message) not in out:
+            out.append(str(w.message))
+    return out
+
+
+def test_an_unsettled_response_says_so():
+    """The reported kind of case (tests/test_settling.py): w_bar 1e4, a transient of 200 mesh
+    periods against 5 decay times of 2.9e5: simulate classifies it non-periodic with
+    settled: false; the page labels it "not settled", says so in its details and shows
+    simulate's warning."""
+    case = str(EXAMPLES / "nondimensional.toml")
+    ex = geardyn.explore(case, strip_points=2)
+    try:
+        ex.w_method.value = "rk4"
+        ex.w_periods.value = "200"
+        ex.w_transient.value = "200"
+        ex.set_point(1e4)
+
+        def done():
+            r = ex.response
+            return (r is not None and r.omega == 1e4 and r.transient == 200 and r.method == "rk4"
+                    and r.lyapunov is not None and ex.idle())
+        _wait(ex, done)
+        r = ex.response
+        assert r.diagnostics["settled"] is False and r.classification == "non-periodic"
+        assert ex.label.object == "non-periodic (not settled)"
+        details = html.unescape(ex.details.object)
+        assert "<td class='geardyn-settled'>no: not settled" in details
+        want = _settled_cli_warnings(model=case, omega=1e4, method="rk4", periods=200,
+                                     transient=200, lyapunov=True)
+        drift = [w for w in want if "has not settled" in w]
+        assert len(drift) == 1 and f"note: {drift[0]}<" in details
+    finally:
+        ex.close()
+
+
+def test_an_absurd_speed_is_warned_as_geardyn_simulate_warns():
+    """1e9 rpm (w_bar 1.1e5 for the paper's pair) is no error for geardyn simulate: it warns
+    that the transient is a fraction of the decay time and that the response has not settled.
+    The explorer shows those warnings, the same texts, and its strip the sweep's."""
+    ex = geardyn.explore("paper", strip_points=2)
+    try:
+        ex.w_periods.value = "40"
+        ex.w_transient.value = "50"
+        ex.set_point(1e9)
+
+        def done():
+            r = ex.response
+            return (r is not None and r.speed_rpm == 1e9 and r.periods == 40
+                    and r.lyapunov is not None and ex.idle())
+        _wait(ex, done)
+        want = _settled_cli_warnings(model="paper", speed=1e9, method="rk4", periods=40,
+                                     transient=50, lyapunov=True)
+        assert any("decay times" in w for w in want) and any("has not settled" in w for w in want)
+        details = html.unescape(ex.details.object)
+        for w in want:
+            assert f"note: {w}<" in details, (w, details)
+        assert ex.label.object == "non-periodic (not settled)"
+    finally:
+        ex.close()
+    model = geardyn.load("paper")
+    res = jobs.run_strip(model, C.speed_axis(model), 5e8, 1e9, 2, 2, lambda: None,
+                         lambda r: None)
+    assert len(res.notes) == 1 and "shorter than 5 decay times" in res.notes[0]
+    assert list(res.settled) == [0, 0] and res.unsettled() == 2
+
+
+def test_the_strip_marks_the_points_that_have_not_settled():
+    """w_bar 1.2 settles within the strip's transient (300 mesh periods), 1e4 does not: the
+    strip keeps the sweep's settled flags, colours the second red and says so, with the sweep's
+    warning."""
+    case = str(EXAMPLES / "nondimensional.toml")
+    model = geardyn.load(case)
+    axis = C.speed_axis(model)
+    res = jobs.run_strip(model, axis, 1.2, 1e4, 2, 2, lambda: None, lambda r: None)
+    st = jobs.strip_settings(model)
+    import warnings
+    with warnings.catch_warnings(record=True) as rec:
+        warnings.simplefilter("always")
+        ds = geardyn.sweep(model, omega=(1.2, 1e4, 2), periods=st["periods"],
+                           transient=st["transient"], samples=st["samples"],
+                           steps_per_period=jobs.strip_steps(model, 1.2))
+    assert list(res.settled) == list(ds["settled"].values[0]) == [1, 0]
+    assert res.classification == ["period-1", "non-periodic"] and res.unsettled() == 1
+    assert res.notes == [str(w.message) for w in rec]
+    ex = geardyn.explore(case, strip_points=2)
+    try:
+        ex.w_strip_lo.value = "1.2"
+        ex.w_strip_hi.value = "10000"
+        _wait(ex, lambda: ex.idle() and ex.strip is not None and ex.strip.done == 2
+              and ex.strip.values[-1] == 1e4)
+        data = ex.strip_source.data
+        red = {float(x) for x, c in zip(data["x"], data["color"]) if c == "#d62728"}
+        black = {float(x) for x, c in zip(data["x"], data["color"]) if c == "black"}
+        assert red == {1e4} and black == {1.2}
+        status = html.unescape(ex.strip_status.object)
+        assert "1 not settled" in status and f"note: {res.notes[0]}<" in status
+    finally:
+        ex.close()
+
+
+def test_every_figure_starts_with_finite_ranges():
+    """BokehJS logs "could not set initial ranges" at each render of a plot whose range has no
+    start or end: an auto-ranged range over a source still empty, which is every figure until
+    the first result. Every range of the page has finite limits from the start (and Bokeh's
+    Python logger says nothing while the page is built)."""
+    pn = pytest.importorskip("panel")
+    import logging
+    from bokeh.models import Plot
+    got = []
+
+    class Catch(logging.Handler):
+        def emit(self, record):
+            got.append(record.getMessage())
+    handler = Catch(level=logging.WARNING)
+    logging.getLogger("bokeh").addHandler(handler)
+    try:
+        for case in ("paper", str(EXAMPLES / "idler_train.toml")):
+            ex = geardyn.explore(case, strip_points=2)
+            try:
+                root = pn.panel(ex).get_root()
+                plots = [m for m in root.references() if isinstance(m, Plot)]
+                assert len(plots) == 5
+                for f in plots:
+                    for rng in (f.x_range, f.y_range):
+                        assert isinstance(rng.start, (int, float)) and math.isfinite(rng.start)
+                        assert isinstance(rng.end, (int, float)) and math.isfinite(rng.end)
+                        assert rng.start < rng.end, f.name
+            finally:
+                ex.close()
+    finally:
+        logging.getLogger("bokeh").removeHandler(handler)
+    assert got == []
+
+
 # ---- the worker -----------------------------------------------------------------------------------
 def test_a_new_job_supersedes_the_running_one():
     w = jobs.LatestWorker("test-worker")
@@ -261,6 +439,34 @@ def test_diagram_data_of_a_period_one_response():
     (x0, x1), (v0, v1) = d["poincare_window"]
     px, pv = d["poincare"]["x"], d["poincare"]["y"]
     assert x0 < px.min() <= px.max() < x1 and v0 < pv.min() <= pv.max() < v1
+
+
+def test_a_trains_time_history_spans_whole_periods_T():
+    """The idler train at 3000 rpm (its T is 23 mesh cycles, a pinion revolution with its
+    torque order 1): its y rises over the 10 mesh cycles the page showed (1.17 .. 1.23 b),
+    read as a drift of an unsettled response. It is period-1 and settled: a run with a ten
+    times longer transient gives the same Poincare sample, and over the 2 periods T now shown
+    y repeats every T, with the samples at t = k T marked."""
+    from geardyn.explorer import diagrams
+    case = str(EXAMPLES / "idler_train.toml")
+    resp = geardyn.simulate(case, speed=3000.0, method="rk4", periods=20, transient=22,
+                            lyapunov=False)
+    long = geardyn.simulate(case, speed=3000.0, method="rk4", periods=4, transient=220,
+                            lyapunov=False)
+    iy, _ = resp.mesh_columns(0)
+    assert resp.classification == "period-1" and resp.diagnostics["settled"] is True
+    np.testing.assert_allclose(long.poincare[:, iy], resp.poincare[-1, iy], rtol=0, atol=1e-9)
+    d = diagrams.diagram_data(resp)
+    t, y = d["time"]["x"], d["time"]["y"]
+    assert t[0] == 0 and t[-1] == pytest.approx(46, rel=1e-9)  # 2 T of 23 cycles
+    M = resp.samples_per_period  # per period T
+    assert y.size == 2 * M + 1
+    np.testing.assert_allclose(y[M:], y[:-M], rtol=0, atol=1e-9 * np.ptp(y))
+    assert np.ptp(y[: M // 2]) > 0.5 * np.ptp(y)  # the motion within T is no drift
+    np.testing.assert_allclose(d["section"]["x"], [0, 23, 46], atol=1e-9)
+    np.testing.assert_allclose(d["section"]["y"], resp.poincare[-3:, iy], rtol=0, atol=0)
+    assert diagrams.time_title(resp.model.system) == (
+        "(a) time history, last 2 periods T (46 cycles of mesh m1); dots: t = k T")
 
 
 # ---- the notebook object --------------------------------------------------------------------------

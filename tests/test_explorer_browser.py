@@ -129,7 +129,8 @@ class Page:
         pytest.fail(f"the strip did not finish: {self.text('geardyn-strip-status')!r}")
 
     def check_clean(self) -> None:
-        """No request (nor web socket) left 127.0.0.1; no error in the console."""
+        """No request (nor web socket) left 127.0.0.1; no error in the console, nor BokehJS's
+        "could not set initial ranges" (a plot drawn with a range that has no limits yet)."""
         origin = self.url.rstrip("/")
         outside = [u for u in self.requests
                    if not (u.startswith(origin + "/") or u == origin
@@ -139,6 +140,8 @@ class Page:
         assert all(u.startswith(ws + "/") for u in self.sockets), self.sockets
         errors = [c for c in self.console if c[0] in ("error", "pageerror")]
         assert not errors, errors
+        ranges = [c for c in self.console if "could not set initial ranges" in c[1]]
+        assert not ranges, f"{len(ranges)} x {ranges[:1]}"
 
     def close(self) -> None:
         self.context.close()

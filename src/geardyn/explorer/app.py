@@ -29,7 +29,7 @@ from ..errors import ConfigError, GeardynError
 from ..numerics import integrators
 from . import controls as C
 from . import export, jobs
-from .diagrams import LAST_PERIODS, MAX_ORDER, diagram_data, point_summary
+from .diagrams import MAX_ORDER, NOT_SETTLED, diagram_data, point_summary, time_title
 
 #: CSS classes of the page's parts (the browser tests find them by these)
 CSS = {"status": "geardyn-status", "classification": "geardyn-classification",
@@ -37,6 +37,9 @@ CSS = {"status": "geardyn-status", "classification": "geardyn-classification",
        "speed": "geardyn-speed", "strip": "geardyn-strip", "strip-status": "geardyn-strip-status"}
 #: names of the Bokeh models the browser tests read (the plotted data and the strip's marker)
 SOURCES = ("time", "spectrum", "phase", "poincare")
+#: the strip's colours: a point whose apparent period had settled (or had none), and one whose
+#: Poincare samples repeat but still drift (classified non-periodic, ``settled`` 0)
+STRIP_COLORS = {"settled": "black", "not settled": "#d62728"}
 #: how often a server session applies the results of its jobs to the page [ms]
 PAGE_POLL_MS = 100
 WARMING = ("warming up: compiling the integrators (once per server start; the first start "
@@ -209,12 +212,15 @@ class Explorer(pn.viewable.Viewer):
             sizing_mode="stretch_width")
 
     def _figures(self) -> None:
-        b = self.base.system.meshes[0].b
+        """The five figures. Every range is a Range1d with finite limits from the start (set
+        from the data when they come): a range left to Bokeh's auto-ranging over a source that
+        is still empty has no start or end, and BokehJS logs "could not set initial ranges"
+        at every render until the first result."""
         self.sources = {k: ColumnDataSource({"x": [], "y": []}, name=f"geardyn-{k}")
                         for k in SOURCES}
+        self.section_source = ColumnDataSource({"x": [], "y": []}, name="geardyn-time-section")
         specs = {
-            "time": (f"(a) time history, last {LAST_PERIODS} periods", "time [mesh periods]",
-                     "y / b", "line"),
+            "time": (self._time_title(self.base, 0), "time [mesh periods]", "y / b", "line"),
             "spectrum": ("(b) amplitude spectrum (mean removed)", "frequency / mesh frequency",
                          "amplitude of y / b", "line"),
             "phase": ("(c) phase portrait", "y / b", "dy/dt_bar", "line"),
@@ -224,34 +230,33 @@ class Explorer(pn.viewable.Viewer):
         colors = {"time": "#1f77b4", "spectrum": "#ff7f0e", "phase": "#2ca02c",
                   "poincare": "#d62728"}
         for k, (title, xl, yl, kind) in specs.items():
-            # the Poincare map's window is set from the samples (a single point gets a window
-            # around it, as in the saved figure): fixed ranges, not Bokeh's auto-ranging
-            ranges = ({"x_range": Range1d(-1, 1), "y_range": Range1d(-1, 1)}
-                      if k == "poincare" else {})
+            # the ranges are set from the data (the Poincare map's: a single point gets a
+            # window around it, as in the saved figure); the spectrum's x is 0..MAX_ORDER
+            x0 = (0.0, MAX_ORDER) if k == "spectrum" else (-1.0, 1.0)
             f = figure(title=title, height=260, sizing_mode="stretch_width",
                        tools="pan,wheel_zoom,box_zoom,reset,save", name=f"geardyn-plot-{k}",
                        css_classes=[f"geardyn-plot-{k}"], x_axis_label=xl, y_axis_label=yl,
-                       **ranges)
+                       x_range=Range1d(*x0), y_range=Range1d(-1.0, 1.0))
             if kind == "line":
                 f.line("x", "y", source=self.sources[k], color=colors[k],
                        line_width=1.0 if k != "phase" else 0.6)
             else:
                 f.scatter("x", "y", source=self.sources[k], color=colors[k], size=4)
-            if k == "spectrum":
-                f.x_range.start, f.x_range.end = 0, MAX_ORDER
             self.figs[k] = f
-        if b is not None:
-            self.figs["time"].title.text += f"  (b = {b * 1e6:.4g} um)"
+        # the time history's samples at t = k T: the Poincare section's instants
+        self.figs["time"].scatter("x", "y", source=self.section_source, color="#d62728", size=5)
         ax = self.axis
-        self.strip_source = ColumnDataSource({"x": [], "y": [], "c": []}, name="geardyn-strip")
-        f = figure(title="bifurcation strip: Poincare samples of y (first mesh); click to move "
-                   "the operating point", height=300, sizing_mode="stretch_width",
+        self.strip_source = ColumnDataSource({"x": [], "y": [], "c": [], "color": []},
+                                             name="geardyn-strip")
+        lo, hi = float(self.w_slider.start), float(self.w_slider.end)
+        f = figure(title="bifurcation strip: Poincare samples of y (first mesh; red: not "
+                   "settled); click to move the operating point", height=300,
+                   sizing_mode="stretch_width",
                    tools="pan,wheel_zoom,box_zoom,reset,save", name="geardyn-plot-strip",
                    css_classes=["geardyn-plot-strip"], x_axis_label=ax.label,
-                   y_axis_label="Poincare y / b")
-        f.scatter("x", "y", source=self.strip_source, size=2.5, color="black", alpha=0.6)
-        lo, hi = float(self.w_slider.start), float(self.w_slider.end)
-        f.x_range.start, f.x_range.end = lo, hi
+                   y_axis_label="Poincare y / b", x_range=Range1d(lo, hi),
+                   y_range=Range1d(-1.0, 1.0))
+        f.scatter("x", "y", source=self.strip_source, size=2.5, color="color", alpha=0.6)
         self.strip_mark = Span(location=float(self.w_slider.value), dimension="height",
                                line_color="#ff7f0e", line_width=2, name="geardyn-strip-mark")
         f.add_layout(self.strip_mark)
@@ -260,6 +265,11 @@ class Explorer(pn.viewable.Viewer):
 
     def __panel__(self):
         return self._layout
+
+    def _time_title(self, model, mesh: int) -> str:
+        b = model.system.meshes[mesh].b
+        title = time_title(model.system, mesh)
+        return title if b is None else f"{title}  (b = {b * 1e6:.4g} um)"
 
     # ---- scheduling on the page's thread ---------------------------------------------------
     def _on_page(self, fn) -> None:
@@ -429,8 +439,7 @@ class Explorer(pn.viewable.Viewer):
         for d in self.downloads:
             d.disabled = False
         s = point_summary(res.response, self._mesh_index())
-        label = s["classification"]
-        self.label.object = html.escape(label)
+        self.label.object = html.escape(s["label"])
         where = f"w_bar = {s['omega']:.5g}"
         if s["speed_rpm"] is not None:
             where = f"n1 = {s['speed_rpm']:.6g} rpm, " + where
@@ -444,6 +453,9 @@ class Explorer(pn.viewable.Viewer):
                 ("contact", "contact loss",
                  f"{100 * s['contact_loss_fraction']:.1f} % of the time"),
                 ("period", "period", _fmt(s["period"], "d", "none found"))]
+        if s["settled"] is False:
+            rows.append(("settled", "settled", f"no: {NOT_SETTLED} (its Poincare samples repeat "
+                         "but still drift; give a longer transient)"))
         rows += engineering_rows(s["engineering"])
         notes = list(res.notes)
         need = s["transient_needed"]
@@ -465,14 +477,21 @@ class Explorer(pn.viewable.Viewer):
         return names.index(self.w_mesh.value) if self.w_mesh.value in names else 0
 
     def _draw(self, resp) -> None:
-        data = diagram_data(resp, self._mesh_index())
+        mesh = self._mesh_index()
+        data = diagram_data(resp, mesh)
         for k, src in self.sources.items():
             src.data = {"x": np.asarray(data[k]["x"]), "y": np.asarray(data[k]["y"])}
-        window = data["poincare_window"]
-        f = self.figs["poincare"]
-        for rng, lim in zip((f.x_range, f.y_range), window or (None, None)):
-            if lim is not None:
-                rng.start, rng.end = lim
+        self.section_source.data = {"x": np.asarray(data["section"]["x"]),
+                                    "y": np.asarray(data["section"]["y"])}
+        self.figs["time"].title.text = self._time_title(resp.model, mesh)
+        limits = {k: (_limits(data[k]["x"], 0.0 if k == "time" else 0.05), _limits(data[k]["y"]))
+                  for k in ("time", "phase")}
+        limits["spectrum"] = (None, _limits(data["spectrum"]["y"], low=0.0))
+        limits["poincare"] = data["poincare_window"]
+        for k, window in limits.items():
+            f = self.figs[k]
+            for rng, lim in zip((f.x_range, f.y_range), window or (None, None)):
+                _set_range(rng, lim)
 
     # ---- the bifurcation strip ---------------------------------------------------------------
     def _request_strip(self) -> None:
@@ -513,8 +532,8 @@ class Explorer(pn.viewable.Viewer):
         self._strip_worker.submit(job, self._strip_done)
 
     def _reset_strip(self, lo: float, hi: float) -> None:
-        self.strip_fig.x_range.start, self.strip_fig.x_range.end = lo, hi
-        self.strip_source.data = {"x": [], "y": [], "c": []}
+        _set_range(self.strip_fig.x_range, (lo, hi))
+        self.strip_source.data = {"x": [], "y": [], "c": [], "color": []}
 
     def _strip_progress(self, res) -> None:
         if res is None:
@@ -526,11 +545,22 @@ class Explorer(pn.viewable.Viewer):
         Y = res.poincare_y[:done].ravel()
         C_ = np.repeat(np.asarray(res.classification[:done], dtype=object),
                        res.poincare_y.shape[1])
+        drift = np.repeat(res.settled[:done] == 0, res.poincare_y.shape[1])
+        color = np.where(drift, STRIP_COLORS["not settled"], STRIP_COLORS["settled"])
         ok = np.isfinite(Y)
-        self.strip_source.data = {"x": X[ok], "y": Y[ok], "c": C_[ok]}
+        self.strip_source.data = {"x": X[ok], "y": Y[ok], "c": C_[ok],
+                                  "color": color[ok].astype(object)}
+        _set_range(self.strip_fig.y_range, _limits(Y[ok]))
         self.progress.value = done
-        self.strip_status.object = (f"{done} of {res.total} points" if done < res.total else
-                                    f"done: {res.total} points")
+        text = (f"{done} of {res.total} points" if done < res.total else
+                f"done: {res.total} points")
+        n_drift = res.unsettled()
+        if n_drift:
+            text += (f"; {n_drift} {NOT_SETTLED} (red: their Poincare samples repeat but still "
+                     "drift; classified non-periodic)")
+        notes = "".join(f"<div style='color:#7a5200'>note: {html.escape(n)}</div>"
+                        for n in res.notes)
+        self.strip_status.object = html.escape(text) + notes
 
     def _strip_done(self, result) -> None:
         if isinstance(result, _Refused):
@@ -617,6 +647,27 @@ def engineering_rows(q: dict) -> list[tuple[str, str, str]]:
 
 class _Refused(Exception):
     """The strip's case is refused (the point's job shows the message)."""
+
+
+def _limits(v, pad: float = 0.05, low: float | None = None) -> tuple[float, float] | None:
+    """(low, high) of the finite values of ``v`` widened by ``pad`` of their range (``low``:
+    the lower limit instead of the smallest value); None without a finite value."""
+    v = np.asarray(v, dtype=float)
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return None
+    lo = float(v.min()) if low is None else float(low)
+    hi = float(v.max())
+    d = pad * (hi - lo) if hi > lo else max(1e-3, 1e-3 * abs(hi))
+    return (lo if low is not None else lo - d), hi + d
+
+
+def _set_range(rng, lim) -> None:
+    """Set a Range1d to ``lim`` (low, high), where the reset tool returns too; None: left."""
+    if lim is None or not all(math.isfinite(v) for v in lim) or not lim[0] < lim[1]:
+        return
+    rng.update(start=float(lim[0]), end=float(lim[1]), reset_start=float(lim[0]),
+               reset_end=float(lim[1]))
 
 
 def _positive_float(text: str) -> float:

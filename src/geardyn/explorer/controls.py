@@ -38,8 +38,12 @@ MESH_KEYS = ("km", "ka", "c", "b", "ea", "eb", "mu", "gap_stiffness_ratio")
 #: config gives it (instead of the first)
 GEOMETRY_ALTERNATIVES = {"torque_1": "normal_load_per_width", "mesh_damping": "mesh_damping_ratio"}
 
-#: the range of the bifurcation strip by default, in w_bar [-]
+#: the range of a pair's bifurcation strip by default, in w_bar [-] (the seed paper's range: a
+#: pair's w_bar = 1 is its mesh mode's primary resonance); a train's spans its resonance speeds
 STRIP_OMEGA = (0.5, 3.5)
+#: a train's strip by default: from this fraction of the lowest of its resonance speeds (and of
+#: the operating point) to this multiple of the highest (:func:`resonance_speeds`)
+STRIP_MARGIN = (0.8, 1.2)
 #: points of the bifurcation strip, computed in blocks of this many (each block reports progress)
 STRIP_POINTS = 120
 STRIP_BLOCK = 12
@@ -211,21 +215,57 @@ def to_axis(model: Model, axis: SpeedAxis, omega: float) -> float:
     return float(omega) if axis.name == "omega" else float(model.speed_from_omega(omega))
 
 
+def resonance_speeds(model: Model) -> list[float]:
+    """The input speeds [rpm] of the primary resonances of a physical case, ascending: where a
+    mesh's tooth-passing frequency equals a natural frequency of :func:`geardyn.modes.modes`
+    (the crossings of its Campbell diagram with the 1 x mesh rays, in that diagram's default
+    speed range); [] for a nondimensional case. The 2 x and 3 x mesh crossings lie at 1/2 and
+    1/3 of these speeds."""
+    if model.speed_from_omega(1.0) is None:
+        return []
+    from ..modes import modes
+    md = modes(model)
+    if md.frequency_hz is None:
+        return []
+    cycles = (model.train.mesh_frequency_ratios() if model.is_train else [model.physical.z1])
+    hi = md.speed_range[1]
+    speeds = {float(60.0 * f / c) for f in md.frequency_hz for c in cycles}
+    return sorted(v for v in speeds if 0 < v <= hi)
+
+
 def default_point(model: Model, axis: SpeedAxis) -> float:
-    """The config's ``[simulation]`` operating point, else w_bar = 1, in the axis' quantity."""
+    """The operating point the explorer starts at, in the axis' quantity: the config's
+    ``[simulation]`` speed or omega (checked as every analysis checks it:
+    :func:`geardyn.model.operating_point.at`), else w_bar = 1 for a pair (its mesh mode's
+    primary resonance), else, for a train, its lowest primary resonance speed
+    (:func:`resonance_speeds`; w_bar = 1 of the reference mesh means little there)."""
+    from ..model.operating_point import at
     sim = simulation_defaults(model)
-    if axis.name == "speed" and "speed" in sim:
-        return float(sim["speed"])
-    if "omega" in sim:
-        return to_axis(model, axis, float(sim["omega"]))
+    if "speed" in sim or "omega" in sim:
+        op = at(model)
+        if axis.name == "speed" and op.speed_rpm is not None:
+            return float(op.speed_rpm)
+        return to_axis(model, axis, op.omega)
+    if model.is_train and axis.name == "speed":
+        res = resonance_speeds(model)
+        if res:
+            return float(res[0])
     return to_axis(model, axis, 1.0)
 
 
 def strip_range(model: Model, axis: SpeedAxis, point: float) -> tuple[float, float]:
-    """The default range of the bifurcation strip: w_bar 0.5 to 3.5, widened to hold
-    ``point``; rounded outwards to 3 significant digits."""
-    lo, hi = (to_axis(model, axis, w) for w in STRIP_OMEGA)
-    lo, hi = min(lo, 0.8 * point), max(hi, 1.2 * point)
+    """The default range of the bifurcation strip, widened to hold ``point`` (the operating
+    point, in the axis' quantity); rounded outwards to 3 significant digits.
+
+    A pair: w_bar 0.5 to 3.5 (:data:`STRIP_OMEGA`). A train: from 0.8 x the lowest to 1.2 x
+    the highest of its primary resonance speeds (:func:`resonance_speeds`, :data:`STRIP_MARGIN`);
+    the reference mesh's w_bar is no guide to a train's modes."""
+    res = resonance_speeds(model) if model.is_train and axis.name == "speed" else []
+    if res:
+        lo, hi = STRIP_MARGIN[0] * min(res[0], point), STRIP_MARGIN[1] * max(res[-1], point)
+    else:
+        lo, hi = (to_axis(model, axis, w) for w in STRIP_OMEGA)
+        lo, hi = min(lo, 0.8 * point), max(hi, 1.2 * point)
     return _round(lo, math.floor), _round(hi, math.ceil)
 
 

@@ -10,6 +10,7 @@ the integrators once per process.
 from __future__ import annotations
 
 import math
+import re
 import threading
 import time
 import traceback
@@ -39,14 +40,25 @@ def _showwarning(message, category, filename, lineno, file=None, line=None):
     return _previous_showwarning(message, category, filename, lineno, file, line)
 
 
+#: the warnings of geardyn's own functions (and of the jobs that call them), each time: under
+#: the default action a text repeated from the same line is shown once, while any change of the
+#: warning filters (``warnings.catch_warnings`` on any thread, as xarray does) forgets what was
+#: shown, so a job's notes would come and go (the Lyapunov pass of a point loses the notes of
+#: its first pass)
+_ALWAYS = ("always", None, Warning, re.compile(r"geardyn\b"), 0)
+
+
 def _install_warning_hook() -> None:
-    """Route the warnings raised on the explorer's threads to their job (once per process;
-    every other thread's warnings go where they went before)."""
+    """Route the warnings raised on the explorer's threads to their job (every other thread's
+    warnings go where they went before), geardyn's every time (:data:`_ALWAYS`); again where
+    a ``warnings.catch_warnings`` block elsewhere has put back the filters or the hook."""
     global _previous_showwarning
     with _hook_lock:
         if warnings.showwarning is not _showwarning:
             _previous_showwarning = warnings.showwarning
             warnings.showwarning = _showwarning
+        if not warnings.filters or warnings.filters[0] != _ALWAYS:
+            warnings.filterwarnings("always", category=Warning, module=r"geardyn\b")
 
 
 class collect_notes:
@@ -227,7 +239,9 @@ def run_point(model, axis, value, method, periods, transient, lyapunov, check) -
 @dataclass
 class StripResult:
     """The strip so far: swept values (rpm or w_bar), Poincare samples of y (first mesh),
-    the classification of each value, and the sweep Datasets of the blocks done."""
+    the classification of each value, whether each apparent period had settled (the sweep's
+    ``settled``: 1, 0 (classified non-periodic), -1 where no period was found), the sweep's
+    warnings (``notes``, each once) and the sweep Datasets of the blocks done."""
 
     values: np.ndarray
     poincare_y: np.ndarray      # (n_values, samples)
@@ -235,6 +249,12 @@ class StripResult:
     done: int
     total: int
     datasets: list = field(default_factory=list)
+    settled: np.ndarray | None = None
+    notes: list = field(default_factory=list)
+
+    def unsettled(self) -> int:
+        """Points done whose apparent period still drifts (classified non-periodic)."""
+        return int(np.sum(self.settled[:self.done] == 0)) if self.settled is not None else 0
 
     def dataset(self):
         """The strip as one sweep Dataset (the blocks concatenated along ``value``)."""
@@ -271,18 +291,21 @@ def run_strip(model, axis, lo: float, hi: float, n: int, block: int, check, repo
     st = strip_settings(model)
     w_low = lo if axis.name == "omega" else model.omega_from_speed(lo)
     steps = strip_steps(model, w_low)
-    res = StripResult(values, np.full((n, st["samples"]), np.nan), [""] * n, 0, n)
+    res = StripResult(values, np.full((n, st["samples"]), np.nan), [""] * n, 0, n,
+                      settled=np.full(n, -1, dtype=np.int8))
     for i0 in range(0, n, block):
         check()
         i1 = min(n, i0 + block)
         rng = (float(values[i0]), float(values[i1 - 1]), i1 - i0)
-        with collect_notes():
+        with collect_notes() as notes:
             ds = sweep(model, **{axis.name: rng}, periods=st["periods"],
                        transient=st["transient"], samples=st["samples"],
                        steps_per_period=steps, progress=lambda done, total: check())
+        res.notes += [t for t in notes if t not in res.notes]
         res.values[i0:i1] = ds["value"].values  # the values computed (to the last bit)
         res.poincare_y[i0:i1] = ds["poincare_y"].values[0]
         res.classification[i0:i1] = [str(c) for c in ds["classification"].values[0]]
+        res.settled[i0:i1] = ds["settled"].values[0]
         res.datasets.append(ds)
         res.done = i1
         report(res)
