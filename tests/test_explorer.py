@@ -466,7 +466,7 @@ def test_a_trains_time_history_spans_whole_periods_T():
     np.testing.assert_allclose(d["section"]["x"], [0, 23, 46], atol=1e-9)
     np.testing.assert_allclose(d["section"]["y"], resp.poincare[-3:, iy], rtol=0, atol=0)
     assert diagrams.time_title(resp.model.system) == (
-        "(a) time history, last 2 periods T (46 cycles of mesh m1); dots: t = k T")
+        "(a) time history, last 2 periods T = 46 cycles of m1")
 
 
 # ---- the notebook object --------------------------------------------------------------------------

@@ -40,16 +40,15 @@ def time_window(system, mesh: int = 0, last_periods: int = LAST_PERIODS) -> tupl
 
 
 def time_title(system, mesh: int = 0, last_periods: int = LAST_PERIODS) -> str:
-    """The time history's title: what its window spans."""
+    """The time history's title: what its window spans (the samples at t = k T are dotted)."""
     n, shown = time_window(system, mesh, last_periods)
     cycles = int(system.meshes[mesh].cycles)
     if cycles == 1:
         return f"(a) time history, last {n} periods"
     name = system.meshes[mesh].name
     if n:
-        return (f"(a) time history, last {n} period{'s' if n > 1 else ''} T ({shown} cycles of "
-                f"mesh {name}); dots: t = k T")
-    return f"(a) time history, last {shown} cycles of mesh {name} (a period T holds {cycles})"
+        return f"(a) time history, last {n} period{'s' if n > 1 else ''} T = {shown} cycles of {name}"
+    return f"(a) time history, last {shown} cycles of {name} (T = {cycles} cycles)"
 
 
 def label(resp) -> str:
