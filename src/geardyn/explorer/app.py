@@ -558,8 +558,12 @@ class Explorer(pn.viewable.Viewer):
         if n_drift:
             text += (f"; {n_drift} {NOT_SETTLED} (red: their Poincare samples repeat but still "
                      "drift; classified non-periodic)")
-        notes = "".join(f"<div style='color:#7a5200'>note: {html.escape(n)}</div>"
-                        for n in res.notes)
+        # the sweep warns once per block (its counts and longest need differ): the last one
+        shown = res.notes[-1:]
+        if len(res.notes) > 1:
+            shown = [f"{shown[0]} (the last of {len(res.notes)} such notes, one per block of "
+                     f"{C.STRIP_BLOCK} points)"]
+        notes = "".join(f"<div style='color:#7a5200'>note: {html.escape(n)}</div>" for n in shown)
         self.strip_status.object = html.escape(text) + notes
 
     def _strip_done(self, result) -> None:
