@@ -183,6 +183,9 @@ def run(args) -> int:
         print(f"equivalent mass m = {rep['m']['value']:.6g} kg, mean load Fm = "
               f"{rep['Fm_N']['value']:.6g} N")
         print(f"w_bar = 1 at n1 = {rep['speed_rpm_at_omega_1']:.6g} rpm (driving gear)")
+    helical = (model.extra or {}).get("helical")
+    if helical:
+        print(helical["note"])
     iso = rep.get("iso6336_dynamic_factor")
     if iso is not None:
         line = (f"ISO 6336-1 method B: n_E1 = {iso['resonance_speed_n_E1_rpm']:.6g} rpm "

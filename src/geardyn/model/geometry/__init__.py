@@ -17,6 +17,9 @@ paper needs (:class:`geardyn.model.params.PhysicalParams`). One module per conce
   method (Yang & Lin 1987; Tian 2004; fillet-foundation flexibility of Sainsot, Velex &
   Duverger 2004; the root circle inside or outside the base circle as in Chaari et al. 2009 /
   Wan et al. 2014), its mean and Fourier harmonics;
+* :mod:`.helical`: helical pairs: the transverse section of a helical gear, the contact
+  lines in the plane of action (their total length over the mesh cycle, its closed-form
+  harmonics and extremes) and the helical mesh stiffness (slice average, contact-line model);
 * :mod:`.table`: the ``[geometry]`` config table (:data:`GEOMETRY_KEYS`) and
   :func:`model_tables_from_geometry`, which turns it into the ``[physical]`` table and the
   derived quantities for reports (the static transmission deflection under the load among
@@ -67,6 +70,18 @@ from .iso6336 import (
     running_in_allowance,
     running_in_tip_relief,
 )
+from .helical import (
+    HELICAL_NOTE,
+    contact_line_count,
+    contact_line_cycle,
+    contact_line_extremes,
+    contact_line_harmonics,
+    contact_line_length,
+    contact_line_mean,
+    helical_stiffness_cycle,
+    slice_harmonics,
+    transverse_section,
+)
 from .material import Material
 from .table import (
     GEOMETRY_CHOICES,
@@ -79,15 +94,18 @@ from .table import (
 )
 
 __all__ = [
-    "GEOMETRY_CHOICES", "GEOMETRY_KEYS", "HEAT_TREATMENTS", "ISO_C_M", "ISO_E_STEEL",
+    "GEOMETRY_CHOICES", "GEOMETRY_KEYS", "HELICAL_NOTE", "HEAT_TREATMENTS", "ISO_C_M", "ISO_E_STEEL",
     "ISO_Q_COEFFS", "KV_RANGES", "PHYSICAL_SOURCES", "SAINSOT_COEFFS", "GearGeometry",
     "GearPair", "Iso1328Tolerances", "IsoDynamicFactor", "IsoStiffness", "Material",
-    "MeshStiffnessCycle", "MeshStiffnessResult", "dynamic_factor_coefficients",
+    "MeshStiffnessCycle", "MeshStiffnessResult", "contact_line_count", "contact_line_cycle",
+    "contact_line_extremes", "contact_line_harmonics", "contact_line_length",
+    "contact_line_mean", "dynamic_factor_coefficients",
     "dynamic_factor_from_table", "equivalent_mass_per_width", "gear_blank_factor",
-    "inverse_involute", "involute", "iso1328_tolerances", "iso6336_dynamic_factor",
+    "helical_stiffness_cycle", "inverse_involute", "involute", "iso1328_tolerances", "iso6336_dynamic_factor",
     "iso6336_stiffness", "iso_dynamic_factor", "iso_dynamic_factor_of_case",
     "mesh_stiffness_of_case", "model_tables_from_geometry", "pair_blank_factor",
     "pair_equivalent_masses", "pair_from_table", "pair_iso_dynamic_factor",
     "pair_iso_stiffness", "physical_from_geometry", "running_in_allowance",
-    "running_in_tip_relief", "transverse_contact_ratio",
+    "running_in_tip_relief", "slice_harmonics", "transverse_contact_ratio",
+    "transverse_section",
 ]

@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import ConfigError
-from .table import dynamic_factor_from_table, pair_from_table
+from .table import dynamic_factor_from_table, model_stiffness_cycle, pair_from_table
 
 #: peak bytes per sample of the mesh cycle: the potential-energy integrals (measured
 #: 4.66 kB per point at 1e5 and 4e5 points), the figure and the files
@@ -206,8 +206,9 @@ def mesh_stiffness_of_case(model, points: int = 720) -> MeshStiffnessResult:
         raise ConfigError(f"points must be a whole number >= {MIN_POINTS}, got {points!r}")
     extra = model.extra
     pair = pair_from_table(dict(model.config["geometry"]))
-    cycle = pair.stiffness_cycle(n_harmonics=len(extra["mesh_stiffness_harmonics"]["values"]),
-                                 n_points=int(points))
+    cycle, _ = model_stiffness_cycle(
+        pair, extra["stiffness_model"], extra["mesh_stiffness_iso"]["N/m"],
+        n_harmonics=len(extra["mesh_stiffness_harmonics"]["values"]), n_points=int(points))
     scale = extra["potential_energy_scale"]["value"]
     k = cycle.stiffness * scale
     n_used = extra["mesh_stiffness_harmonics"]["used_in_model"]

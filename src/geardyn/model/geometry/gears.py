@@ -95,6 +95,13 @@ class GearGeometry:
     web_thickness, rim_thickness : float or None
         Web thickness b_s and rim thickness s_R [m] of a webbed blank (ISO 6336-1 gear blank
         factor C_R); None: a solid (or plain bored) disc.
+    helix_angle : float
+        Helix angle beta at the reference circle [rad] (0: a spur gear). A helical gear is
+        represented by its transverse section (:func:`.helical.transverse_section`): then
+        ``module``, ``pressure_angle``, ``x``, ``addendum_coeff``, ``dedendum_coeff`` and
+        ``tool_tip_radius_coeff`` are the transverse ones (m_t = m_n/cos(beta), tan(alpha_t) =
+        tan(alpha_n)/cos(beta), and the coefficients times cos(beta), so that they times m_t
+        give the normal-module heights); ``normal_module`` etc. give the normal values back.
     """
 
     z: int
@@ -112,6 +119,41 @@ class GearGeometry:
     internal: bool = False
     web_thickness: float | None = None
     rim_thickness: float | None = None
+    helix_angle: float = 0.0
+
+    # ---- helical gears: the normal-section values of the transverse section ----------------
+    @property
+    def normal_module(self) -> float:
+        """m_n = m_t cos(beta) [m] (= ``module`` for a spur gear)."""
+        return self.module if self.helix_angle == 0 else self.module * math.cos(self.helix_angle)
+
+    @property
+    def normal_pressure_angle(self) -> float:
+        """alpha_n [rad]: tan(alpha_n) = tan(alpha_t) cos(beta) (= ``pressure_angle`` for a spur
+        gear)."""
+        if self.helix_angle == 0:
+            return self.pressure_angle
+        return math.atan(math.tan(self.pressure_angle) * math.cos(self.helix_angle))
+
+    def _normal_coeff(self, c: float) -> float:
+        return c if self.helix_angle == 0 else c / math.cos(self.helix_angle)
+
+    @property
+    def normal_x(self) -> float:
+        """Profile shift coefficient x_n of the normal section [-] (x_n m_n = x m_t)."""
+        return self._normal_coeff(self.x)
+
+    @property
+    def normal_dedendum_coeff(self) -> float:
+        """h_fP/m_n [-]."""
+        return self._normal_coeff(self.dedendum_coeff)
+
+    @property
+    def base_helix_angle(self) -> float:
+        """beta_b [rad]: sin(beta_b) = sin(beta) cos(alpha_n)."""
+        if self.helix_angle == 0:
+            return 0.0
+        return math.asin(math.sin(self.helix_angle) * math.cos(self.normal_pressure_angle))
 
     # ---- radii ---------------------------------------------------------------------------
     @property
@@ -293,7 +335,39 @@ class GearPair:
 
     @property
     def base_pitch(self) -> float:
+        """Transverse base pitch p_bt [m] (p_b of a spur pair)."""
         return self.gear1.base_pitch
+
+    # ---- helical pairs -------------------------------------------------------------------
+    @property
+    def helix_angle(self) -> float:
+        """|beta| [rad] at the reference circle (0: a spur pair)."""
+        return abs(self.gear1.helix_angle)
+
+    @property
+    def base_helix_angle(self) -> float:
+        """|beta_b| [rad]: sin(beta_b) = sin(beta) cos(alpha_n)."""
+        return abs(self.gear1.base_helix_angle)
+
+    @property
+    def face_width(self) -> float:
+        """The common (narrower) face width b [m]."""
+        return min(self.gear1.face_width, self.gear2.face_width)
+
+    @property
+    def overlap_ratio(self) -> float:
+        """eps_beta = b sin(beta)/(pi m_n) [-] (0 for a spur pair)."""
+        if self.helix_angle == 0:
+            return 0.0
+        return self.face_width * math.sin(self.helix_angle) / (math.pi
+                                                               * self.gear1.normal_module)
+
+    @property
+    def total_contact_ratio(self) -> float:
+        """eps_gamma = eps_alpha + eps_beta [-] (= eps_alpha for a spur pair)."""
+        if self.helix_angle == 0:
+            return self.contact_ratio
+        return self.contact_ratio + self.overlap_ratio
 
     @property
     def line_of_action_length(self) -> float:
@@ -386,7 +460,7 @@ class GearPair:
                 raise ConfigError(f"{where}: gear {i} has pointed teeth (tip thickness "
                                   f"{g.tip_thickness * 1e3:.4g} mm); reduce 'x{i}' or "
                                   "'addendum_coeff'")
-            if g.tip_thickness < 0.2 * g.module:
+            if g.tip_thickness < 0.2 * g.normal_module:
                 warns.append(f"gear {i}: tip thickness {g.tip_thickness * 1e3:.3g} mm is below "
                              "0.2 m (a usual minimum)")
             if not g.bore_diameter / 2 < g.root_radius:
@@ -394,8 +468,8 @@ class GearPair:
                                   f"not inside the root circle (diameter "
                                   f"{2 * g.root_radius:g} m)")
             rim = g.root_radius - g.bore_diameter / 2
-            if rim < g.module:
-                warns.append(f"gear {i}: rim below the teeth is {rim / g.module:.3g} modules "
+            if rim < g.normal_module:
+                warns.append(f"gear {i}: rim below the teeth is {rim / g.normal_module:.3g} modules "
                              "thick (< 1 m): thin rims are outside the ISO C_R and the "
                              "Sainsot full-body model")
         c1, c2 = self.tip_clearances

@@ -215,7 +215,7 @@ def pair_blank_factor(pair) -> tuple[float, tuple[float, float], list]:
     for i, g in ((1, pair.gear1), (2, pair.gear2)):
         web = None if g.web_thickness is None else g.web_thickness * 1e3
         rim = None if g.rim_thickness is None else g.rim_thickness * 1e3
-        c, n = gear_blank_factor(web, g.face_width * 1e3, rim, g.module * 1e3)
+        c, n = gear_blank_factor(web, g.face_width * 1e3, rim, g.normal_module * 1e3)
         crs.append(c)
         notes += [f"gear {i}: {t}" for t in n]
     return 0.5 * (crs[0] + crs[1]), (crs[0], crs[1]), notes
@@ -236,17 +236,21 @@ def pair_iso_stiffness(pair, tangential_load: float, application_factor: float =
     F_t [N] at the reference circle, an application factor K_A [-] and a mesh load factor
     K_gamma [-] (the pinion is the gear with fewer teeth, or the external gear of an internal
     pair; the face width is the narrower one's; C_R the mean of the gears' blank factors,
-    :func:`pair_blank_factor`)."""
+    :func:`pair_blank_factor`). A helical pair (its gears the transverse sections of
+    :func:`.helical.transverse_section`) enters with its normal values: x_n, h_fP/m_n, alpha_n
+    and beta, so that z_n = z/(cos^2(beta_b) cos(beta)) and the factor cos(beta) of c' apply
+    (ISO 6336-1:2006, 9.3.2 and 9.3.1); eps_alpha is the transverse contact ratio."""
     g1, g2 = pair.gear1, pair.gear2
     ip, iw = _pinion_wheel(pair)
     p, w = (g1, g2) if ip == 1 else (g2, g1)
     b_mm = min(g1.face_width, g2.face_width) * 1e3
     C_R, _, cr_notes = pair_blank_factor(pair)
     iso = iso6336_stiffness(
-        p.z, w.z, p.x, w.x, pair.contact_ratio,
+        p.z, w.z, p.normal_x, w.normal_x, pair.contact_ratio,
         tangential_load * application_factor * mesh_load_factor / b_mm,
-        dedendum_coeff=p.dedendum_coeff, dedendum_coeff_2=w.dedendum_coeff,
-        pressure_angle_deg=math.degrees(g1.pressure_angle), C_R=C_R,
+        dedendum_coeff=p.normal_dedendum_coeff, dedendum_coeff_2=w.normal_dedendum_coeff,
+        pressure_angle_deg=math.degrees(g1.normal_pressure_angle),
+        helix_angle_deg=math.degrees(pair.helix_angle), C_R=C_R,
         youngs_modulus_1=p.material.youngs_modulus,
         youngs_modulus_2=w.material.youngs_modulus, internal=getattr(pair, "internal", False),
         shift_names=(f"x{ip}", f"x{iw}"))
@@ -647,8 +651,8 @@ def pair_iso_dynamic_factor(pair, tangential_load: float, application_factor: fl
                             pitch_deviation: float | None = None,
                             profile_deviation: float | None = None, tip_relief: float = 0.0,
                             missing: str = "") -> IsoDynamicFactor:
-    """ISO 6336-1 method B dynamic factor of a :class:`~.gears.GearPair` (spur: eps_gamma =
-    eps_alpha) under a tangential load F_t [N] at the reference circle.
+    """ISO 6336-1 method B dynamic factor of a :class:`~.gears.GearPair` (eps_gamma = eps_alpha
+    + eps_beta; spur: eps_alpha) under a tangential load F_t [N] at the reference circle.
 
     The deviations: ``accuracy_grade`` (ISO 1328-1:1995, :func:`iso1328_tolerances` of each gear,
     the larger f_pb = f_pt cos(alpha) and f_f_alpha of the two), or ``pitch_deviation`` f_pb and
@@ -662,7 +666,7 @@ def pair_iso_dynamic_factor(pair, tangential_load: float, application_factor: fl
     fpb = ffa = None
     source = ""
     if accuracy_grade is not None:
-        tol = [iso1328_tolerances(accuracy_grade, g.module * 1e3, 2e3 * g.reference_radius,
+        tol = [iso1328_tolerances(accuracy_grade, g.normal_module * 1e3, 2e3 * g.reference_radius,
                                   math.degrees(g.pressure_angle)) for g in (g1, g2)]
         fpb = max(t.base_pitch_um for t in tol)
         ffa = max(t.profile_form_um for t in tol)
@@ -674,7 +678,8 @@ def pair_iso_dynamic_factor(pair, tangential_load: float, application_factor: fl
         source = "pitch_deviation and profile_deviation"
     return iso6336_dynamic_factor(
         teeth_1=g1.z, c_prime=iso.c_prime, c_gamma_alpha=iso.c_gamma_alpha,
-        equivalent_masses_kg_per_mm=pair_equivalent_masses(pair), eps_gamma=pair.contact_ratio,
+        equivalent_masses_kg_per_mm=pair_equivalent_masses(pair),
+        eps_gamma=pair.total_contact_ratio,
         specific_load=tangential_load * application_factor * mesh_load_factor / b_mm,
         pitch_deviation_um=fpb, profile_deviation_um=ffa, tip_relief_um=tip_relief * 1e6,
         heat_treatments=(g1.material.heat_treatment, g2.material.heat_treatment),

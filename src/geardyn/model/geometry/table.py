@@ -38,6 +38,15 @@ import numpy as np
 from ...errors import ConfigError, unknown_key_message
 from .energy import sainsot_coefficients
 from .gears import GearGeometry, GearPair
+from .helical import (
+    HELICAL_NOTE,
+    HELIX_LIMIT_DEG,
+    contact_line_cycle,
+    contact_line_extremes,
+    contact_line_mean,
+    helical_stiffness_cycle,
+    transverse_section,
+)
 from .iso6336 import (
     ISO_E_STEEL,
     IsoDynamicFactor,
@@ -52,8 +61,12 @@ from .material import Material
 GEOMETRY_KEYS: dict[str, tuple[Any, str, str]] = {
     "z1": (None, "-", "teeth of the driving gear"),
     "z2": (None, "-", "teeth of the driven gear"),
-    "module": (None, "m", "module m"),
-    "pressure_angle_deg": (20.0, "deg", "reference (tool) pressure angle alpha"),
+    "module": (None, "m", "module m (the normal module m_n of a helical pair, ISO 21771)"),
+    "pressure_angle_deg": (20.0, "deg", ("reference (tool) pressure angle alpha (the normal "
+                           "pressure angle alpha_n of a helical pair)")),
+    "helix_angle_deg": (0.0, "deg", ("helix angle beta at the reference circle, inside (-45, "
+                        "45) deg (0: spur; the sign is the hand of gear 1); x1, x2 and the "
+                        "tooth coefficients are then those of the normal section")),
     "face_width": (None, "m", "face width b (both gears)"),
     "x1": (0.0, "-", "profile shift coefficient, gear 1"),
     "x2": (0.0, "-", "profile shift coefficient, gear 2"),
@@ -124,8 +137,10 @@ GEOMETRY_KEYS: dict[str, tuple[Any, str, str]] = {
                  "angle)")),
     "H": (0.0, "m", "distance meshing point - pitch point of Eq. (7)"),
     "n_harmonics": (5, "-", "harmonics of k(t) passed to the model (1 = the paper's)"),
-    "stiffness_model": ("potential_energy", "-", ("'potential_energy' or 'iso_scaled' (the "
-                        "potential-energy shape scaled to the ISO mean c_gamma_alpha b)")),
+    "stiffness_model": ("potential_energy", "-", ("'potential_energy', 'iso_scaled' (the "
+                        "potential-energy shape scaled to the ISO mean c_gamma_alpha b) or "
+                        "'contact_lines' (c_gamma_alpha b times the contact-line length over "
+                        "its mean)")),
     "plane_strain": (False, "-", "tooth beams with E/(1-nu^2) instead of E"),
     "below_base_profile": ("parallel", "-", ("flank below the base circle: 'parallel' or "
                            "'radial'")),
@@ -177,7 +192,7 @@ GEOMETRY_CHOICES = {"blank_diameter": ("reference", "tip"),
                     "heat_treatment_1": ("case_hardened", "through_hardened", "cast_iron"),
                     "heat_treatment_2": ("case_hardened", "through_hardened", "cast_iron"),
                     "below_base_profile": ("parallel", "radial"),
-                    "stiffness_model": ("potential_energy", "iso_scaled"),
+                    "stiffness_model": ("potential_energy", "iso_scaled", "contact_lines"),
                     "friction": ("constant", "reversing")}
 
 
@@ -206,6 +221,10 @@ def pair_from_table(table: dict, where: str = "[geometry]") -> GearPair:
                           "(internal = true): an internal gear has no bore")
     m = _num(table, "module", where, positive=True)
     alpha_deg = _num(table, "pressure_angle_deg", where, 20.0, lo=10.0, hi=35.0)
+    beta_deg = _num(table, "helix_angle_deg", where, 0.0)
+    if not abs(beta_deg) < HELIX_LIMIT_DEG:
+        raise ConfigError(f"{where}: 'helix_angle_deg' = {beta_deg:g} deg is outside "
+                          f"(-{HELIX_LIMIT_DEG:g}, {HELIX_LIMIT_DEG:g}) deg")
     bw = _num(table, "face_width", where, positive=True)
     x1 = _num(table, "x1", where, 0.0, lo=-1.0, hi=2.0)
     x2 = _num(table, "x2", where, 0.0, lo=-1.0, hi=2.0)
@@ -249,11 +268,13 @@ def pair_from_table(table: dict, where: str = "[geometry]") -> GearPair:
                                   f"'addendum_coeff_{i}' [-], not both")
             tip = _num(table, f"tip_diameter_{i}", where, positive=True)
         web, rim = _blank_web(table, i, where, bw, inner)
-        gears.append(GearGeometry(z=z, module=m, pressure_angle=math.radians(alpha_deg),
-                                  face_width=bw, x=x, addendum_coeff=ha_i, dedendum_coeff=hf,
-                                  bore_diameter=bore, material=mat, blank_diameter=blank,
-                                  tool_tip_radius_coeff=rho_t, tip_diameter=tip,
-                                  internal=inner, web_thickness=web, rim_thickness=rim))
+        # a helical gear is its transverse section (m_t, alpha_t, coefficients times cos beta)
+        section = transverse_section(m, math.radians(alpha_deg), math.radians(beta_deg), x=x,
+                                     addendum_coeff=ha_i, dedendum_coeff=hf,
+                                     tool_tip_radius_coeff=rho_t)
+        gears.append(GearGeometry(z=z, face_width=bw, bore_diameter=bore, material=mat,
+                                  blank_diameter=blank, tip_diameter=tip, internal=inner,
+                                  web_thickness=web, rim_thickness=rim, **section))
     for i, g in enumerate(gears, start=1):
         if g.webbed and not g.root_radius - g.rim_thickness > g.bore_diameter / 2:
             raise ConfigError(f"{where}: 'rim_thickness_{i}' = {g.rim_thickness:g} m leaves "
@@ -443,7 +464,7 @@ def _deviations(table: dict, pair, where: str) -> dict:
                               f"(ISO 1328-1:1995), got {q!r}")
         for i, g in ((1, pair.gear1), (2, pair.gear2)):
             try:
-                iso1328_tolerances(int(q), g.module * 1e3, 2e3 * g.reference_radius)
+                iso1328_tolerances(int(q), g.normal_module * 1e3, 2e3 * g.reference_radius)
             except ValueError as e:
                 raise ConfigError(f"{where}: 'accuracy_grade': gear {i}: {e}") from None
         out["accuracy_grade"] = int(q)
@@ -469,6 +490,26 @@ def dynamic_factor_from_table(table: dict, where: str = "[geometry]") -> IsoDyna
         raise
     except (ArithmeticError, ValueError) as e:
         raise ConfigError(f"{where}: the ISO 6336-1 dynamic factor: {e}") from None
+
+
+def model_stiffness_cycle(pair, model_kind: str, iso_mesh_stiffness: float,
+                          n_harmonics: int = 10, n_points: int = 720):
+    """(cycle, scale): the mesh stiffness over the cycle (:class:`~.energy.MeshStiffnessCycle`)
+    of ``stiffness_model`` = ``model_kind`` and the factor the model multiplies it by.
+    'potential_energy': the potential-energy k of the pair (a helical pair: its slice average,
+    :func:`~.helical.helical_stiffness_cycle`), scale 1; 'iso_scaled': the same, scaled to the
+    mean ``iso_mesh_stiffness`` (c_gamma_alpha b [N/m]); 'contact_lines': that mean times
+    L/L_mean (:func:`~.helical.contact_line_cycle`), scale 1."""
+    if model_kind == "contact_lines":
+        return contact_line_cycle(pair, iso_mesh_stiffness, n_harmonics, n_points), 1.0
+    if pair.helix_angle == 0:
+        cycle = pair.stiffness_cycle(n_harmonics=n_harmonics, n_points=n_points)
+    else:
+        cycle = helical_stiffness_cycle(pair, n_harmonics=n_harmonics, n_points=n_points)
+    scale = 1.0
+    if model_kind == "iso_scaled":
+        scale = iso_mesh_stiffness / cycle.mean
+    return cycle, scale
 
 
 def _model_tables(table: dict, where: str) -> tuple[dict, dict]:
@@ -497,10 +538,8 @@ def _model_tables(table: dict, where: str) -> tuple[dict, dict]:
     iso = pair_iso_stiffness(pair, Ft, KA, Kg)
     _, (C_R1, C_R2), _ = pair_blank_factor(pair)
     warns.extend(iso.notes)
-    cycle = pair.stiffness_cycle(n_harmonics=max(n_h, 10))
-    scale = 1.0
-    if model_kind == "iso_scaled":
-        scale = iso.mesh_stiffness(bw) / cycle.mean
+    cycle, scale = model_stiffness_cycle(pair, model_kind, iso.mesh_stiffness(bw),
+                                         n_harmonics=max(n_h, 10))
     km = cycle.mean * scale
     harmonics = [(n, a * scale, p) for n, a, p in cycle.harmonics]
     used = harmonics[:n_h]
@@ -624,4 +663,33 @@ def _model_tables(table: dict, where: str) -> tuple[dict, dict]:
         "below_base_profile": pair.below_base,
         "warnings": warns,
     }
+    if pair.helix_angle != 0:
+        extra["helical"] = _helical_extra(pair, iso, bw)
     return phys, extra
+
+
+def _helical_extra(pair, iso, bw: float) -> dict:
+    """The helical quantities of ``params --json`` (``geometry.helical``)."""
+    g1 = pair.gear1
+    ea, eb, bb = pair.contact_ratio, pair.overlap_ratio, pair.base_helix_angle
+    lmin, lmax = contact_line_extremes(ea, eb, bw, bb)
+    return {
+        "note": HELICAL_NOTE,
+        "helix_angle": _q(pair.helix_angle, "rad"),
+        "hand_of_gear_1": "right" if g1.helix_angle > 0 else "left",
+        "base_helix_angle": _q(bb, "rad"),
+        "normal_module": _q(g1.normal_module, "m"),
+        "transverse_module": _q(g1.module, "m"),
+        "normal_pressure_angle": _q(g1.normal_pressure_angle, "rad"),
+        "transverse_pressure_angle": _q(g1.pressure_angle, "rad"),
+        "working_transverse_pressure_angle": _q(pair.working_pressure_angle, "rad"),
+        "transverse_base_pitch": _q(pair.base_pitch, "m"),
+        "axial_pitch": _q(math.pi * g1.normal_module / math.sin(pair.helix_angle), "m"),
+        "overlap_ratio": _q(eb, "-"),
+        "total_contact_ratio": _q(pair.total_contact_ratio, "-"),
+        "contact_line_length": {"mean": _q(contact_line_mean(ea, bw, bb), "m"),
+                                "min": _q(lmin, "m"), "max": _q(lmax, "m")},
+        "mesh_stiffness_iso_c_gamma_beta": {"N/m": iso.c_gamma_beta * 1e9 * bw,
+                                            "N/(mm um)": iso.c_gamma_beta},
+        "phase_origin": "transverse section at face y = 0",
+    }
