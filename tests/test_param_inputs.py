@@ -38,7 +38,7 @@ def _one_line_error(capsys, argv):
     ("nondimensional", "error_harmonics", "'error_harmonics' is a list of [order, amplitude"),
     ("nondimensional", "k15", "'k15' is derived"),
     ("geometry", "stiffness_model", "'stiffness_model' is not numeric (it is one of "
-                                    "potential_energy, iso_scaled)"),
+                                    "potential_energy, iso_scaled, contact_lines)"),
     ("geometry", "blank_diameter", "'blank_diameter' is not numeric (it is one of reference, tip)"),
     ("geometry", "plane_strain", "'plane_strain' is not numeric (it is true or false)"),
 ])
