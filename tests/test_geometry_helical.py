@@ -323,3 +323,20 @@ def test_params_says_the_helical_mesh_is_transverse_only(tmp_path, capsys):
         assert main(["params", str(bad)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "'helix_angle_deg' = 50 deg" in err[0]
+
+
+def test_mesh_stiffness_of_a_helical_case_is_the_slice_average():
+    """`geardyn mesh-stiffness` of a helical case writes the curve the model uses: its mean is
+    k_m and its first harmonic the model's ka (1e-3; the spur curve of the transverse section
+    would give a first harmonic 30 % larger at beta = 10 deg)."""
+    import geardyn
+    from geardyn.model.geometry import mesh_stiffness_of_case
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        model = geardyn.load({"geometry": {**PAPER, "helix_angle_deg": 10.0}})
+        res = mesh_stiffness_of_case(model, points=720)
+    ph = model.physical
+    assert float(res.stiffness.mean()) == pytest.approx(ph.km, rel=1e-4)
+    c1 = np.mean(res.stiffness * np.exp(-1j * res.phase))
+    assert 2 * abs(c1) == pytest.approx(ph.ka, rel=1e-3)
+    assert set(np.unique(res.n_pairs)) <= {1, 2, 3}
