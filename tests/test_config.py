@@ -186,3 +186,51 @@ def test_geometry_keys_with_defaults_can_be_swept():
         assert k not in keys
     m2 = model_with_param(model, "youngs_modulus_2", 1.0e11)
     assert m2.physical.km < model.physical.km  # a softer wheel softens the mesh
+
+
+def test_a_torque_set_by_model_with_param_keeps_the_steady_balance():
+    """T1/r1 = T2/r2 (base radii; the same tooth force from either gear): setting T1 sets T2 =
+    T1 r2/r1 and setting T2 sets T1 = T2 r1/r2, so the mean mesh load follows the torque (the
+    config's T2 stays put without it, and F_m at T1 = 20 N m is 1099 N where T1/r1 is 811 N)."""
+    t = physical_table()
+    m = geardyn.load({"physical": t})
+    a = model_with_param(m, "T1", 20.0).physical
+    assert a.T1 == 20.0 and a.T2 == pytest.approx(20.0 * t["r2"] / t["r1"], rel=1e-14)
+    b = model_with_param(m, "T2", 100.0).physical
+    assert b.T2 == 100.0 and b.T1 == pytest.approx(100.0 * t["r1"] / t["r2"], rel=1e-14)
+    # balanced torques: F_m = m T1/r1 (r1^2/I1 + r2^2/I2), T1/r1 but for the friction arms
+    R1 = t["mu"] * (t["r1"] * math.tan(t["beta"]) - t["H"])
+    R2 = t["mu"] * (t["r2"] * math.tan(t["beta"]) + t["H"])
+    m_eq = 1 / (t["r1"] * (t["r1"] - R1) / t["I1"] + t["r2"] * (t["r2"] - R2) / t["I2"])
+    F = 20.0 / t["r1"]
+    assert a.Fm == pytest.approx(m_eq * F * (t["r1"] ** 2 / t["I1"] + t["r2"] ** 2 / t["I2"]),
+                                 rel=1e-12)
+    assert a.Fm == pytest.approx(F, rel=0.03)
+    # a higher torque, a higher mean load, in proportion
+    Fs = [model_with_param(m, "T1", v).physical.Fm for v in (20.0, 110.0, 200.0)]
+    assert Fs[0] < Fs[1] < Fs[2] and Fs[2] / Fs[0] == pytest.approx(10.0, rel=1e-12)
+
+
+def test_unbalanced_torques_are_warned_about_once_at_load(capsys, tmp_path):
+    """A [physical] pair whose T1/r1 and T2/r2 differ by more than 1e-3 is warned about at load,
+    naming the keys and both forces [N]; the seed's own 93.73 / 299.05 N m miss the balance by
+    5.4e-5 (rounding) and load silently, as the examples do; `params` prints the warning."""
+    import warnings
+
+    from geardyn.cli import main
+    for src in ("examples/physical.toml", {"physical": physical_table()}):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            geardyn.load(src)
+    with pytest.warns(UserWarning, match=r"T1/r1 = 20 N m / 0\.024667 m = 810\.8\d* N on the "
+                                         r"driving gear, T2/r2 = 299\.05 N m / 0\.078697 m = "
+                                         r"3800\.0\d* N") as rec:
+        geardyn.load({"physical": physical_table(T1=20.0)})
+    assert len(rec) == 1
+    text = open("examples/physical.toml").read().replace("T1 = 93.73", "T1 = 20.0")
+    f = tmp_path / "unbalanced.toml"
+    f.write_text(text)
+    assert main(["params", str(f)]) == 0
+    err = capsys.readouterr().err
+    assert err.count("geardyn: warning: [physical]: the torques are not in balance") == 1
+    assert "T2 = T1 r2/r1 = 63.8" in err

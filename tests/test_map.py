@@ -200,6 +200,21 @@ def test_physical_map_quantities_are_per_point():
                                ds["force_max_N"].values / Fm[None, :], rtol=1e-9)
 
 
+def test_a_torque_map_varies_the_transmitted_load():
+    """A map over T1 keeps the torques in balance (T2 = T1 r2/r1): the mean mesh force of the
+    steady response is the transmitted load T1/r1 (within the friction arms' 2 %), at 20 N m
+    811 N, not the 1099 N of T1 = 20 against the config's T2 = 299 N m; a higher torque, a
+    higher mean mesh load."""
+    m = geardyn.load(PHYSICAL)
+    r1 = m.physical.r1
+    ds = regime_map(m, speed=(4000, 20000, 2), param=("T1", 20, 200, 2), periods=40,
+                    transient=300, samples=20)
+    F = ds["force_mean_N"].values
+    T1 = ds["param"].values
+    np.testing.assert_allclose(F, np.broadcast_to(T1 / r1, F.shape), rtol=0.03)
+    assert np.all(F[:, 1] > F[:, 0])
+
+
 # ---- bad input: one line, exit 2, before any work, nothing written -------------------------
 @pytest.fixture
 def no_work(monkeypatch):

@@ -49,6 +49,12 @@ SHOOTING = MappingProxyType({
     "samples": 64,
 })
 
+#: a ``[physical]`` pair whose torques miss the steady balance T1/r1 = T2/r2 (the same tooth
+#: force from either gear) by more than this fraction is warned about when it is loaded; the
+#: seed paper's T1 = 93.73, T2 = 299.05 N m on r1 = 0.024667, r2 = 0.078697 m miss it by
+#: 5.4e-5 (the rounding of the printed values), well within
+TORQUE_BALANCE_RTOL = 1e-3
+
 #: memory a single run may plan to use before it is refused (a fraction of the RAM)
 MEMORY_FRACTION = 0.5
 #: wall time of one compiled slice, so that Ctrl-C and SIGTERM are answered within it [s]

@@ -119,7 +119,48 @@ def load(source: str | Path | dict, name: str | None = None) -> Model:
             folder = "a folder, " if path.is_dir() else ""
             raise ConfigError(f"'{s}' is {folder}neither a config file nor a preset "
                               f"(presets: {', '.join(preset_names())})")
-    return model_from_config(cfg, source=src, name=name or default_name)
+    model = model_from_config(cfg, source=src, name=name or default_name)
+    check_torque_balance(model)
+    return model
+
+
+#: the torque keys of a ``[physical]`` pair that keep the steady balance T1/r1 = T2/r2 when
+#: one of them is set by :func:`model_with_param` (a sweep, map, study or continuation of it):
+#: key -> (the other torque, its radius, the key's own radius)
+BALANCED_TORQUES = {"T1": ("T2", "r2", "r1"), "T2": ("T1", "r1", "r2")}
+
+
+def torque_imbalance(phys) -> float:
+    """How far a pair's torques miss the steady balance: (T1/r1 - T2/r2) / max(|T1/r1|,
+    |T2/r2|), the two tooth forces [N] each gear's torque asks for (0 when both are 0)."""
+    f1, f2 = phys.T1 / phys.r1, phys.T2 / phys.r2
+    big = max(abs(f1), abs(f2))
+    return 0.0 if big == 0 else (f1 - f2) / big
+
+
+def check_torque_balance(model: Model) -> None:
+    """Warn (once, at load) where a ``[physical]`` pair's torques are not in balance beyond
+    :data:`geardyn.settings.TORQUE_BALANCE_RTOL`: at a steady speed the driving gear's torque
+    and the driven gear's load give the same tooth force, T1/r1 = T2/r2 (base radii); otherwise
+    the mean mesh load F_m = m (r1 T1/I1 + r2 T2/I2) of Eq. (7) lies between the two and is
+    not the transmitted load. A ``[geometry]`` case derives T2 from T1 (balanced)."""
+    import warnings
+
+    from .. import settings
+    phys = model.physical
+    if phys is None or parameter_table(model) != "physical":
+        return
+    err = torque_imbalance(phys)
+    if abs(err) <= settings.TORQUE_BALANCE_RTOL:
+        return
+    f1, f2 = phys.T1 / phys.r1, phys.T2 / phys.r2
+    warnings.warn(
+        f"[physical]: the torques are not in balance: T1/r1 = {phys.T1:g} N m / {phys.r1:g} m "
+        f"= {f1:.6g} N on the driving gear, T2/r2 = {phys.T2:g} N m / {phys.r2:g} m = "
+        f"{f2:.6g} N on the driven gear ({100 * (f2 / f1 - 1) if f1 else math.inf:+.3g} %); a "
+        f"steady speed needs T2 = T1 r2/r1 = {phys.T1 * phys.r2 / phys.r1:.6g} N m; the mean "
+        f"mesh load F_m = m (r1 T1/I1 + r2 T2/I2) = {phys.Fm:.6g} N is then neither of them "
+        "(a sweep or map of T1 or T2 sets the other through r2/r1)", stacklevel=3)
 
 
 def _check_keys(table: dict, valid, where: str) -> None:
@@ -288,6 +329,10 @@ def model_with_param(model: Model, name: str, value: float) -> Model:
     The key is looked up in the case's own parameter table (``[physical]`` keys are SI, e.g.
     ``b`` in m; ``[nondimensional]`` keys are the paper's groups). The result is validated
     again, so a value that makes the model invalid raises :class:`ConfigError`.
+
+    A pair's torque keeps the steady balance (:data:`BALANCED_TORQUES`): setting ``T1`` sets
+    ``T2 = T1 r2/r1`` and setting ``T2`` sets ``T1 = T2 r1/r2`` (base radii), so that a sweep,
+    map, study or continuation of a torque varies the transmitted load, T1/r1 = T2/r2 [N].
     """
     table = parameter_table(model)
     if table == "train":
@@ -316,6 +361,9 @@ def model_with_param(model: Model, name: str, value: float) -> Model:
         cfg[table] = (model.nondim.as_dict() if table == "nondimensional"
                       else model.physical.as_dict())
     cfg[table][name] = v
+    if table == "physical" and name in BALANCED_TORQUES:
+        other, r_other, r_own = BALANCED_TORQUES[name]
+        cfg[table][other] = v * float(cfg[table][r_other]) / float(cfg[table][r_own])
     return model_from_config(cfg, source=model.source, name=model.name)
 
 
