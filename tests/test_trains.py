@@ -744,3 +744,31 @@ def test_train_branch_carries_every_meshs_y(tmp_path):
         rows = list(csv.DictReader(f))
     assert float(rows[-1]["y_min_m2"]) == pytest.approx(float(ds["y_min_m2"].values[-1]),
                                                         rel=1e-11)
+
+
+def test_train_sweep_and_map_defaults_count_cycles_of_the_fastest_mesh(capsys):
+    """sweep, map and study count periods T; a train's default kept periods and transient are
+    as many cycles of its fastest excitation as a pair's 800 and 200 mesh periods, max(100,
+    ceil(800 / 67)) = 100 and ceil(200 / 67) = 3 periods T for the 21/67 x 23/71 gearbox (not
+    1000 T = 67,000 stage-1 cycles a point), with the verdicts and amplitudes of a longer run;
+    a pair keeps 800 and 200; the help says periods T."""
+    from geardyn.sweep import api
+    from geardyn.sweep.maps import regime_map
+    model = geardyn.load("examples/two_stage.toml")
+    assert api.default_periods(model.system) == (100, 3)
+    pair = geardyn.load("examples/physical.toml")
+    assert api.default_periods(pair.system) == (800, 200)
+    ds = geardyn.sweep(model, speed=(1500.0, 3000.0, 2))
+    assert (ds.attrs["periods"], ds.attrs["transient"]) == (100, 3)
+    assert ds.sizes["sample"] == 100
+    long = geardyn.sweep(model, speed=(1500.0, 3000.0, 2), periods=120, transient=20)
+    assert list(ds["classification"].values.ravel()) == list(long["classification"].values.ravel())
+    np.testing.assert_allclose(ds["y_rms"].values, long["y_rms"].values, rtol=1e-3)
+    mp = regime_map(model, speed=(1500.0, 3000.0, 2), param=("mesh.stage1.c", 800.0, 1000.0, 2))
+    assert (mp.attrs["periods"], mp.attrs["transient"]) == (100, 3)
+    for command in ("sweep", "map", "study"):
+        with pytest.raises(SystemExit):
+            main([command, "--help"])
+        text = " ".join(capsys.readouterr().out.split())
+        assert "periods T kept per point (default 800;" in text
+        assert "a train keeps max(100, ceil(800 / c)) periods T" in text

@@ -23,8 +23,12 @@ SIMULATE = MappingProxyType({
 
 #: ``geardyn.sweep`` / ``study`` / ``map`` and the sweeps of the paper report
 SWEEP = MappingProxyType({
-    "periods": 800,
-    "transient": 200,
+    "periods": 800,             # periods T kept per point (a train: see "train_min_periods")
+    "transient": 200,           # periods T discarded first (a train: ceil(200 / c) periods T)
+    # a train whose T holds c cycles of its fastest excitation keeps max(this, ceil(800 / c))
+    # periods T by default and discards ceil(200 / c): as many cycles as a pair's defaults,
+    # but never fewer Poincare samples than the 0-1 test needs
+    "train_min_periods": 100,
     "samples": 200,             # Poincare samples kept per point (at most the periods)
     "method": "rk4",
     "steps_per_period": 128,

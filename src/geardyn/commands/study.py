@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import sys
 
+from .. import settings
 from ..errors import ConfigError
 from .common import finite_float, method_options
 from .sweep import (STEPS_DEFAULT, _int_text, add_sweep_options, print_summary, sweep_kwargs,
@@ -82,7 +83,8 @@ def _portraits(args, model, name, values, opt, v, phase_portraits):
     if len(v) != 1:
         raise ConfigError(f"--phase-portraits takes one --{opt} value (the operating point), "
                           f"got {len(v)}")
-    kw = {"periods": min(args.periods, 400), "transient": args.transient,
+    kw = {"periods": min(settings.SWEEP["periods"] if args.periods is None else args.periods,
+                         400), "transient": args.transient,
           "method": args.method, "lyapunov": args.lyapunov,
           **method_options(args, steps_default=STEPS_DEFAULT)}
     resps = phase_portraits(model, vary=name, values=values, **{opt: v[0]}, **kw)

@@ -15,24 +15,31 @@ from .common import (Interrupted, add_parallel_args, finite_float, method_option
 STEPS_DEFAULT = settings.SWEEP["steps_per_period"]
 
 
-def add_sweep_options(p, periods_default=800) -> None:
-    """The options shared by ``sweep`` and ``study``."""
+def add_sweep_options(p, periods_default=None) -> None:
+    """The options shared by ``sweep``, ``study`` and ``map`` (defaults from
+    ``settings.SWEEP``; None: the library's, which scale a train's with its period T)."""
+    d = settings.SWEEP
     p.add_argument("--direction", choices=("independent", "up", "down", "both"),
                    default="independent",
                    help="independent: every point from the same initial state (parallel); "
                         "up/down: each point from its neighbour's final state (continuation, "
                         "shows jumps); both: up and down (hysteresis)")
     p.add_argument("--periods", type=positive_int, default=periods_default,
-                   help=f"mesh periods kept per point (default {periods_default})")
+                   help=f"periods T kept per point (default {d['periods']}; T is the mesh "
+                        "period of a pair, the common period of a train's excitations; a "
+                        f"train keeps max({d['train_min_periods']}, ceil({d['periods']} / c)) "
+                        "periods T, c the cycles of its fastest excitation in T)")
     p.add_argument("--transient", type=nonnegative_int, default=None,
-                   help="mesh periods discarded first (default 200)")
+                   help=f"periods T discarded first (default {d['transient']}; a train "
+                        f"ceil({d['transient']} / c))")
     p.add_argument("--samples", type=positive_int, default=None,
-                   help="Poincare samples kept per point, the last ones (default 200)")
+                   help=f"Poincare samples kept per point, the last ones, one per period T "
+                        f"(default {d['samples']}, at most the periods)")
     p.add_argument("--method", choices=("rk4", "adaptive"), default="rk4",
                    help="rk4: compiled fixed-step lanes (default); adaptive: Dormand-Prince with "
                         "the gap crossings located")
     p.add_argument("--steps-per-period", type=positive_int, default=STEPS_DEFAULT,
-                   help="RK4 steps per mesh period (default 128)")
+                   help=f"RK4 steps per shortest excitation period (default {STEPS_DEFAULT})")
     p.add_argument("--rtol", type=float, default=None, help="adaptive rtol (default 1e-8)")
     p.add_argument("--atol", type=float, default=None, help="adaptive atol [b] (default 1e-10)")
     add_parallel_args(p)

@@ -28,6 +28,7 @@ from .store import ChunkStore
 DIRECTIONS = ("independent", "up", "down", "both")
 #: the registry's methods that can run sweep points
 SWEEP_METHODS = tuple(sorted(integrators.names("sweeps"), key=lambda m: m != "rk4"))
+DEFAULT_PERIODS = settings.SWEEP["periods"]
 DEFAULT_TRANSIENT = settings.SWEEP["transient"]
 DEFAULT_SAMPLES = settings.SWEEP["samples"]
 DEFAULT_RTOL = settings.SWEEP["rtol"]
@@ -90,6 +91,27 @@ def method_settings(method, steps_per_period, rtol, atol) -> tuple[int, float, f
     return 0, float(rtol), float(atol)
 
 
+def default_periods(system) -> tuple[int, int]:
+    """The default (kept periods, transient) of a sweep, map or study point [periods T]: a
+    pair's ``settings.SWEEP`` 800 and 200 mesh periods; a train whose T holds c > 1 cycles of
+    its fastest excitation (a mesh or a torque order) as many of those cycles, max(100,
+    ceil(800 / c)) and ceil(200 / c) periods T (``train_min_periods``: never fewer Poincare
+    samples than the 0-1 test needs), as :func:`geardyn.simulate` scales its transient. The
+    two-stage example (c = 67): 100 and 3 periods T instead of 800 and 200 (67,000 cycles)."""
+    c = int(system.max_cycles)
+    if c <= 1:
+        return int(DEFAULT_PERIODS), int(DEFAULT_TRANSIENT)
+    periods = min(DEFAULT_PERIODS, max(settings.SWEEP["train_min_periods"],
+                                       math.ceil(DEFAULT_PERIODS / c)))
+    return int(periods), max(1, math.ceil(DEFAULT_TRANSIENT / c))
+
+
+def period_word(system) -> str:
+    """What a period is called in messages: "mesh periods" for a pair, "periods T" for a train
+    (T the common period of its excitations)."""
+    return "periods T" if system.max_cycles > 1 or system.ref_cycles > 1 else "mesh periods"
+
+
 def chunk_settings(st: dict) -> dict:
     """The settings every chunk of a plan shares (the :class:`~.engine.ChunkSpec` fields)."""
     return {k: st[k] for k in ("method", "periods", "transient", "samples", "steps_per_period",
@@ -103,8 +125,9 @@ def _settings(model, direction, periods, transient, samples, method, steps_per_p
     if method not in SWEEP_METHODS:
         raise ConfigError(f"unknown sweep method '{method}' (sweep methods: "
                           f"{', '.join(SWEEP_METHODS)}; the scipy reference is for single points)")
-    periods = _int("periods", periods, 1)
-    transient = _int("transient", DEFAULT_TRANSIENT if transient is None else transient, 0)
+    P0, T0 = default_periods(model.system)
+    periods = _int("periods", P0 if periods is None else periods, 1)
+    transient = _int("transient", T0 if transient is None else transient, 0)
     samples = _int("samples", min(DEFAULT_SAMPLES, periods) if samples is None else samples, 1)
     if samples > periods:
         raise ConfigError(f"samples ({samples}) must be <= periods ({periods})")
@@ -146,12 +169,13 @@ def _check_transient(axis, st) -> None:
         return
     need, i, tau, mode = max(short)
     name = axis["name"]
+    word = period_word(axis["models"][i].system)
     warnings.warn(
-        f"the transient of {st['transient']} mesh periods is shorter than "
+        f"the transient of {st['transient']} {word} is shorter than "
         f"{SETTLE_DECAY_TIMES:g} decay times of the slowest mode in y at {len(short)} of the "
         f"{len(idx)} point(s) started from rest (the longest need: {name} = "
-        f"{axis['values'][i]:g}, tau = {tau:.4g} t_bar ({mode}), transient >= {need} mesh "
-        "periods): responses there may not have settled (an apparent period that still "
+        f"{axis['values'][i]:g}, tau = {tau:.4g} t_bar ({mode}), transient >= {need} {word}"
+        "): responses there may not have settled (an apparent period that still "
         "drifts is classified non-periodic, settled = 0)", stacklevel=3)
 
 
@@ -368,7 +392,7 @@ def _run_dask(groups, results, store, prog, scheduler):
 
 # ---- public API ---------------------------------------------------------------------------
 def sweep(model, *, omega=None, speed=None, param=None, at_omega=None, at_speed=None,
-          direction="independent", periods=800, transient=None, samples=None, method="rk4",
+          direction="independent", periods=None, transient=None, samples=None, method="rk4",
           steps_per_period=128, rtol=None, atol=None, workers=None, scheduler=None,
           lyapunov=False, out_dir=None, resume=False, progress=None, starts=None):
     """Sweep the speed, w_bar or any numeric config key; steady response at every point.
@@ -391,9 +415,12 @@ def sweep(model, *, omega=None, speed=None, param=None, at_omega=None, at_speed=
         ``[simulation] initial``), fully parallel. ``up``/``down``: continuation, each point from
         the final state of its neighbour (shows jumps); ``both``: up and down (hysteresis).
     periods : int
-        Mesh periods kept per point (statistics over all of them).
+        Periods T kept per point (statistics over all of them; T the mesh period of a pair,
+        the common period of a train's excitations): default 800 for a pair, max(100,
+        ceil(800 / c)) for a train whose T holds c cycles of its fastest excitation
+        (:func:`default_periods`).
     transient : int
-        Mesh periods discarded first (default 200).
+        Periods T discarded first: default 200 for a pair, ceil(200 / c) for a train.
     samples : int
         Poincare samples kept per point: the last ``samples`` of the kept periods (default
         min(200, periods));
@@ -572,7 +599,7 @@ def study(model, *, vary, values, omega=None, speed=None, direction="independent
     out_dir = sweep_kwargs.pop("out_dir", None)
     progress = sweep_kwargs.pop("progress", None)
     # check every variant's sweep arguments before the first one starts
-    st = _settings(model, direction, sweep_kwargs.get("periods", 800),
+    st = _settings(model, direction, sweep_kwargs.get("periods"),
                    sweep_kwargs.get("transient"), sweep_kwargs.get("samples"),
                    sweep_kwargs.get("method", "rk4"), sweep_kwargs.get("steps_per_period", 128),
                    sweep_kwargs.get("rtol"), sweep_kwargs.get("atol"),

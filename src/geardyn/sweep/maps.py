@@ -206,7 +206,7 @@ def _grid(flat_ds, flat: dict, N: int, M: int, model, key: str, pvals):
 
 # ---- public API ---------------------------------------------------------------------------
 def regime_map(model, *, omega=None, speed=None, param=None, direction="independent",
-               periods=800, transient=None, samples=None, method="rk4", steps_per_period=128,
+               periods=None, transient=None, samples=None, method="rk4", steps_per_period=128,
                rtol=None, atol=None, workers=None, scheduler=None, lyapunov=False,
                out_dir=None, resume=False, progress=None):
     """The steady response on a grid: operating point (first axis) x a numeric config key.
@@ -230,7 +230,8 @@ def regime_map(model, *, omega=None, speed=None, param=None, direction="independ
         value of the key a continuation along the first axis (the 1-D ``geardyn.sweep`` of
         that value, bit for bit).
     periods, transient, samples, method, steps_per_period, rtol, atol
-        As in :func:`geardyn.sweep`.
+        As in :func:`geardyn.sweep` (periods T; a train's defaults count cycles of its fastest
+        excitation: :func:`geardyn.sweep.api.default_periods`).
     workers, scheduler, lyapunov, out_dir, resume, progress
         As in :func:`geardyn.sweep` (``progress(done, total)`` counts the N M points).
 
