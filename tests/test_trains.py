@@ -772,3 +772,69 @@ def test_train_sweep_and_map_defaults_count_cycles_of_the_fastest_mesh(capsys):
         text = " ".join(capsys.readouterr().out.split())
         assert "periods T kept per point (default 800;" in text
         assert "a train keeps max(100, ceil(800 / c)) periods T" in text
+
+
+def _hunting_tooth_train(order=1.0) -> dict:
+    """A three-stage train 19/61 x 22/67 x 25/73 (rigid shafts between the stages) with a torque
+    ripple of ``order`` per input revolution."""
+    gears, meshes, shafts = [], [], []
+    teeth = [(19, 61), (22, 67), (25, 73)]
+    for i, (zp, zg) in enumerate(teeth, start=1):
+        gears += [_gear(f"p{i}", zp, 0.0013 * zp, 1e-4 * i), _gear(f"g{i}", zg, 0.0013 * zg,
+                                                                    1e-3 * i)]
+        meshes.append({"name": f"s{i}", "driving": f"p{i}", "driven": f"g{i}", "km": 4e8,
+                       "c": 800.0, "b": 20e-6, "ea": 10e-6})
+        if i > 1:
+            shafts.append({"name": f"sh{i}", "between": [f"g{i - 1}", f"p{i}"], "rigid": True})
+    return {"train": {"input": "p1", "output": "g3", "input_torque": 50.0,
+                      "torque_harmonics": [[order, 2.0, 0.0]]},
+            "gear": gears, "mesh": meshes, "shaft": shafts}
+
+
+def test_a_long_common_period_is_stated_and_warned_about():
+    """T of 19/61 x 22/67 x 25/73 with a torque order 1 is 61 x 67 = 4087 input revolutions,
+    77,653 stage-1 cycles (19 x 4087; stage 2 418/61 and stage 3 10450/4087 cycles per
+    revolution): warned about at load, with the cycles, beyond LONG_PERIOD_CYCLES = 1000;
+    the examples (23 and 67 cycles) load silently. `params` states T and its cycles."""
+    import warnings
+
+    from geardyn import settings
+    with pytest.warns(UserWarning, match=r"common period T of its excitations is 4087 = 4,087 "
+                                         r"input revolutions, 77,653 cycles of s1 \(s1 77,653, "
+                                         r"s2 28,006, s3 10,450, torque order 1 4,087") as rec:
+        model = geardyn.load(_hunting_tooth_train())
+    assert len(rec) == 1 and "--section mesh:NAME" in str(rec[0].message)
+    per = model.train.periods()
+    assert per["input_revolutions"] == 4087 and per["mesh"] == [19 * 4087, 28006, 10450]
+    assert per["mesh"][1] * 61 == 418 * 4087 and per["mesh"][2] == 10450
+    assert settings.LONG_PERIOD_CYCLES < 10450 < 77653
+    for f in ("examples/two_stage.toml", "examples/idler_train.toml"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            geardyn.load(f)
+
+
+def test_torque_orders_are_exact_fractions():
+    """A torque order "22/7" is taken exactly (T = 7 input revolutions of a 19-tooth input
+    with torque order 22/7, gcd(19, 22/7) = 1/7); a float within 1e-9 of a fraction with a
+    denominator <= 1000 is that fraction (0.5, 1/3); a rounded irrational 3.14159 (the nearest
+    such fraction, 355/113, is 2.9e-6 off) and "314159/100000" are refused naming the key and
+    the value, not turned into a T of 203,948 revolutions."""
+    from geardyn.model.train import torque_order
+    from fractions import Fraction
+    cfg = _hunting_tooth_train(order="22/7")
+    cfg["mesh"], cfg["gear"], cfg["shaft"] = cfg["mesh"][:1], cfg["gear"][:2], []
+    cfg["train"]["output"] = "g1"
+    tr = geardyn.load(cfg).train
+    assert tr.periods() == {"mesh": [133], "torque": [22], "input_revolutions": Fraction(7)}
+    assert torque_order(0.5) == Fraction(1, 2) and torque_order(1 / 3) == Fraction(1, 3)
+    assert torque_order(22 / 7) == Fraction(22, 7)
+    for bad, msg in ((3.14159, r"'torque_harmonics\[0\] order' = 3\.14159 is not a fraction "
+                               r"with a denominator of at most 1000 \(the nearest, 355/113"),
+                     ("314159/100000", r"'torque_harmonics\[0\] order' = '314159/100000' has "
+                                       r"the denominator 100000"),
+                     ("pi", r"'torque_harmonics\[0\] order' must be a number or a fraction"),
+                     (-2.0, r"'torque_harmonics\[0\] order' must be > 0")):
+        cfg["train"]["torque_harmonics"] = [[bad, 2.0, 0.0]]
+        with pytest.raises(ConfigError, match=msg):
+            geardyn.load(cfg)

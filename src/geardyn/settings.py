@@ -59,6 +59,17 @@ SHOOTING = MappingProxyType({
 #: 5.4e-5 (the rounding of the printed values), well within
 TORQUE_BALANCE_RTOL = 1e-3
 
+#: a gear train whose common period T spans more than this many cycles of its fastest
+#: excitation (a mesh or a torque order) is warned about when it is loaded: every period T,
+#: Poincare sample and "period-n" then counts that many cycles (a hunting-tooth train
+#: 19/61 x 22/67 x 25/73: 77,653 stage-1 cycles per T)
+LONG_PERIOD_CYCLES = 1000
+#: a torque order given as a float is taken as the nearest fraction with a denominator of at
+#: most this (``fractions.Fraction.limit_denominator``) when it lies within
+#: ``TORQUE_ORDER_RTOL`` of it; otherwise it is refused (give it as a fraction "p/q")
+TORQUE_ORDER_MAX_DENOMINATOR = 1000
+TORQUE_ORDER_RTOL = 1e-9
+
 #: memory a single run may plan to use before it is refused (a fraction of the RAM)
 MEMORY_FRACTION = 0.5
 #: wall time of one compiled slice, so that Ctrl-C and SIGTERM are answered within it [s]

@@ -61,6 +61,7 @@ def train_report(model) -> dict:
     ratios, the mesh-frequency ratios and the common period T, the static mesh forces and shaft
     torques, and the natural modes with the input speeds at which each mesh's frequency meets
     them."""
+    from ..model.train import torque_order
     from ..numerics.linear import natural_modes
     tr = model.train
     s = model.system
@@ -88,7 +89,8 @@ def train_report(model) -> dict:
     out["period_T"] = {"input_revolutions": float(per["input_revolutions"]),
                        "exact": str(per["input_revolutions"]),
                        "mesh_cycles": dict(zip((m.name for m in tr.meshes), per["mesh"])),
-                       "torque_order_cycles": per["torque"]}
+                       "torque_order_cycles": per["torque"],
+                       "torque_orders": [str(torque_order(h[0])) for h in tr.torque_harmonics]}
     modes = [{k: v for k, v in m.items() if k != "shape"} for m in natural_modes(s)]
     for md in modes:  # the input speed at which each mesh's tooth frequency is the mode's
         md["critical_input_speed_rpm"] = {
@@ -114,7 +116,9 @@ def _print_train(rep) -> None:
         print(f"  shaft {sh['name']}: static torque {sh['static_torque']['value']:.6g} N m")
     T = rep["period_T"]
     print(f"common period T = {T['exact']} input revolution{'' if T['exact'] == '1' else 's'} ("
-          + ", ".join(f"{k} {v}" for k, v in T["mesh_cycles"].items()) + " mesh cycles)")
+          + ", ".join(f"{k} {v}" for k, v in T["mesh_cycles"].items()) + " mesh cycles)"
+          + "".join(f", torque order {o}: {c} cycle{'' if c == 1 else 's'}"
+                    for o, c in zip(T["torque_orders"], T["torque_order_cycles"])))
     _print_states(rep)
     print("natural modes in contact at mean stiffness (undamped, no friction):")
     for md in rep["natural_frequencies"]:

@@ -129,8 +129,48 @@ def _snap(v: float) -> float:
     return 0.0 if abs(v) < 1e-12 else (math.copysign(1.0, v) if abs(abs(v) - 1.0) < 1e-12 else v)
 
 
-def _fraction(x: float) -> Fraction:
-    return Fraction(x).limit_denominator(10_000)
+def torque_order(value, key: str = "torque_harmonics order") -> Fraction:
+    """A torque order (cycles per revolution of the input) as an exact fraction: a string
+    ``"p/q"`` (or a decimal) as written, a number as the nearest fraction with a denominator of
+    at most :data:`geardyn.settings.TORQUE_ORDER_MAX_DENOMINATOR` when it lies within
+    :data:`geardyn.settings.TORQUE_ORDER_RTOL` of it (0.5, 1.5, 22/7 as a float). Anything
+    else is refused naming ``key`` and the value: the common period T is the denominator's
+    revolutions (and more), so a rounded irrational order (3.14159) would make T hundreds of
+    thousands of revolutions without a word."""
+    from .. import settings
+    qmax = settings.TORQUE_ORDER_MAX_DENOMINATOR
+    if isinstance(value, Fraction):
+        f = value
+    elif isinstance(value, str):
+        try:
+            f = Fraction(value.strip().replace(" ", ""))
+        except (ValueError, ZeroDivisionError):
+            raise ConfigError(f"[train]: '{key}' must be a number or a fraction \"p/q\", got "
+                              f"{value!r}") from None
+    elif isinstance(value, bool) or not isinstance(value, (int, float)) \
+            or not math.isfinite(value):
+        raise ConfigError(f"[train]: '{key}' must be a finite number or a fraction \"p/q\", "
+                          f"got {value!r}")
+    else:
+        f = Fraction(value).limit_denominator(qmax)
+        if abs(float(f) - value) > settings.TORQUE_ORDER_RTOL * abs(value):
+            raise ConfigError(
+                f"[train]: '{key}' = {value!r} is not a fraction with a denominator of at most "
+                f"{qmax} (the nearest, {f}, is {abs(float(f) - value):.2g} off): the excitations "
+                "repeat only after a whole number of cycles of each, so the order must be exact; "
+                f"give it as a fraction string, e.g. \"{f}\"")
+    if not f > 0:
+        raise ConfigError(f"[train]: '{key}' must be > 0, got {value!r}")
+    if f.denominator > qmax:
+        raise ConfigError(f"[train]: '{key}' = {value!r} has the denominator {f.denominator}, "
+                          f"more than {qmax}: the common period T would span at least "
+                          f"{f.denominator} input revolutions; give a fraction with a smaller "
+                          f"denominator (e.g. \"{f.limit_denominator(qmax)}\")")
+    return f
+
+
+def _fraction(x) -> Fraction:
+    return torque_order(x)
 
 
 def _gcd_fractions(values) -> Fraction:
@@ -370,7 +410,8 @@ class Train:
 
     def periods(self) -> dict:
         """Cycles per common period T of each mesh and torque order, and T in revolutions of
-        the input (reference) body: {'mesh': [...], 'torque': [...], 'input_revolutions': x}."""
+        the input (reference) body: {'mesh': [...], 'torque': [...], 'input_revolutions': x}
+        (the torque orders as exact fractions: :func:`torque_order`)."""
         mesh_r = self.mesh_frequency_ratios()
         tq_r = [_fraction(h[0]) for h in self.torque_harmonics]
         g = _gcd_fractions(mesh_r + tq_r)

@@ -12,9 +12,10 @@ from __future__ import annotations
 import copy
 import math
 import numbers
+from fractions import Fraction
 
 from ..errors import ConfigError, unknown_key_message
-from .train import Gear, LateralSupport, Mesh, Rotor, Shaft, Train
+from .train import Gear, LateralSupport, Mesh, Rotor, Shaft, Train, torque_order
 
 #: top-level tables of a train config
 TRAIN_TABLES = ("train", "gear", "rotor", "shaft", "mesh")
@@ -155,10 +156,8 @@ def train_from_config(cfg: dict, name: str = "train") -> Train:
             if not (isinstance(h, list) and len(h) == 3):
                 raise ConfigError(f"[train]: 'torque_harmonics[{i}]' must be [order, amplitude "
                                   f"N m, phase rad], got {h!r}")
-            order = _value("[train]", f"torque_harmonics[{i}] order", h[0], float)
-            if not order > 0:
-                raise ConfigError(f"[train]: 'torque_harmonics[{i}]' order must be > 0, got "
-                                  f"{order!r}")
+            # an exact fraction ("22/7") or a number within TORQUE_ORDER_RTOL of one
+            order = float(torque_order(h[0], f"torque_harmonics[{i}] order"))
             out.append((order, _value("[train]", f"torque_harmonics[{i}] amplitude", h[1], float),
                         _value("[train]", f"torque_harmonics[{i}] phase", h[2], float)))
         th = tuple(out)
@@ -168,7 +167,34 @@ def train_from_config(cfg: dict, name: str = "train") -> Train:
                   name=t.get("name", name))
     train.check()
     _check_radii(train)
+    check_period(train)
     return train
+
+
+def check_period(train: Train) -> None:
+    """Warn (at load) where the common period T of the excitations spans more than
+    :data:`geardyn.settings.LONG_PERIOD_CYCLES` cycles of the fastest one: every period T,
+    Poincare sample and "period-n" then counts that many cycles (coprime tooth numbers, the
+    hunting-tooth trains, give T = the product of the gears' teeth over the pinions')."""
+    import warnings
+
+    from .. import settings
+    per = train.periods()
+    names = [m.name for m in train.meshes]
+    counts = list(zip(names, per["mesh"])) + [
+        (f"torque order {Fraction(h[0]).limit_denominator(10 ** 6)}", c)
+        for h, c in zip(train.torque_harmonics, per["torque"])]
+    fastest, c = max(counts, key=lambda nc: nc[1])
+    if c <= settings.LONG_PERIOD_CYCLES:
+        return
+    revs = per["input_revolutions"]
+    warnings.warn(
+        f"[train] '{train.name}': the common period T of its excitations is {revs} = "
+        f"{float(revs):,.6g} input revolutions, {c:,} cycles of {fastest} ("
+        + ", ".join(f"{n} {k:,}" for n, k in counts) + " cycles per T): the Poincare section "
+        "is taken once per T, and periods, transients and period-n count T, so a default run "
+        "is very long; simulate(section='mesh:NAME') (--section mesh:NAME) takes the section "
+        "once per cycle of one mesh instead (docs/trains.md)", stacklevel=3)
 
 
 #: base radii of a mesh's two gears whose ratio differs from their teeth's by more than this
