@@ -838,3 +838,79 @@ def test_torque_orders_are_exact_fractions():
         cfg["train"]["torque_harmonics"] = [[bad, 2.0, 0.0]]
         with pytest.raises(ConfigError, match=msg):
             geardyn.load(cfg)
+
+
+def test_a_mesh_section_samples_once_per_cycle_of_that_mesh(tmp_path, capsys):
+    """section = "mesh:stage1" takes the Poincare section once per stage-1 cycle (T / 67 of the
+    two-stage example): its samples 67, 134 and 201 after a transient of 536 cycles are the
+    T-section's samples 1, 2, 3 after 8 T (the same instants), and the statistics over the same
+    201 cycles agree; periods and transient count stage-1 cycles (the default transient
+    ceil(500 x 67 / 67) = 500 cycles); rk4 and unknown meshes are refused, each naming what."""
+    model = geardyn.load("examples/two_stage.toml")
+    a = geardyn.simulate(model, speed=1500.0, periods=3, transient=8, lyapunov=False)
+    b = geardyn.simulate(model, speed=1500.0, periods=201, transient=536, lyapunov=False,
+                         section="mesh:stage1")
+    np.testing.assert_allclose(b.poincare[[66, 133, 200]], a.poincare, atol=1e-8)
+    np.testing.assert_allclose(b.poincare_time[[66, 133, 200]], a.poincare_time, rtol=1e-12)
+    assert b.mesh_period == pytest.approx(a.mesh_period / 67, rel=1e-14)
+    for ra, rb in zip(a.mesh_table(), b.mesh_table()):
+        for k in ("y_rms", "y_max", "y_min", "force_mean_N", "dte_ptp_um"):
+            assert rb[k] == pytest.approx(ra[k], rel=1e-8, abs=1e-9), k
+    s = b.summary
+    assert s["section"] == "mesh:stage1" and s["cycles_run"]["kept"] == {"stage1": 201,
+                                                                         "stage2": 69}
+    assert "once per cycle of mesh 'stage1' (67 per T" in s["period_T"]["note"]
+    assert a.summary["cycles_run"]["transient"] == {"stage1": 536, "stage2": 184}
+    from geardyn.simulate import default_transient
+    assert default_transient(model.system, 67) == 500 and default_transient(model.system) == 8
+    with pytest.raises(ConfigError, match="needs the adaptive method: rk4 restarts"):
+        geardyn.simulate(model, speed=1500.0, method="rk4", section="mesh:stage1")
+    with pytest.raises(ConfigError, match=r"unknown mesh 'stage3' \(meshes: stage1, stage2\)"):
+        geardyn.simulate(model, speed=1500.0, section="mesh:stage3")
+    # the command line states T before the run and takes --section
+    assert main(["simulate", "examples/two_stage.toml", "--speed", "1500", "--periods", "67",
+                 "--transient", "536", "--no-lyapunov", "--section", "mesh:stage1", "--out",
+                 str(tmp_path / "sec")]) == 0
+    out = capsys.readouterr()
+    assert ("two-stage: common period T = 67/21 = 3.19048 input revolutions; cycles per T: "
+            "stage1 67, stage2 23; the section is taken once per cycle of mesh stage1") in out.err
+    summary = json.loads((tmp_path / "sec" / "summary.json").read_text())
+    assert summary["periods"] == 67 and summary["section"] == "mesh:stage1"
+    assert main(["simulate", "examples/two_stage.toml", "--speed", "1500", "--section", "m1",
+                 "--out", str(tmp_path / "bad")]) == 2
+    assert "--section must be 'T'" in capsys.readouterr().err
+
+
+def test_a_memory_refusal_counts_periods_T(monkeypatch):
+    """A default simulate of the hunting-tooth train (77,653 stage-1 cycles per T) is refused on
+    memory before any work, saying "200 kept periods T" (not mesh periods) and offering the
+    mesh section; with it the same run plans a pair's size."""
+    from geardyn.numerics import memory
+    monkeypatch.setattr(memory, "physical_memory", lambda: 4 * 2 ** 30)  # a 4 GiB machine
+    with pytest.warns(UserWarning, match="common period T"):
+        model = geardyn.load(_hunting_tooth_train())
+    with pytest.raises(ConfigError, match=r"simulate \(200 kept periods T, a time series of 10 "
+                                          r"of them x 4969792 samples each\).*--section "
+                                          r"mesh:NAME"):
+        geardyn.simulate(model, speed=1000.0)
+    from geardyn.simulate import memory_estimate
+    assert memory_estimate("adaptive", 200, 200, 64, True, model.system.n_state) < 2 ** 28
+
+
+def test_a_sweep_takes_the_mesh_section_with_the_adaptive_method():
+    """sweep(section="mesh:stage1", method="adaptive") samples once per stage-1 cycle: samples
+    67, 134, 201 after 536 cycles are the once-per-T sweep's 3 samples after 8 T, and the
+    statistics over the same kept time agree; the dataset says so; rk4 is refused."""
+    model = geardyn.load("examples/two_stage.toml")
+    kw = dict(speed=(1500.0, 2500.0, 2), method="adaptive", lyapunov=False)
+    a = geardyn.sweep(model, periods=3, transient=8, samples=3, **kw)
+    b = geardyn.sweep(model, periods=201, transient=536, samples=201, section="mesh:stage1",
+                      **kw)
+    np.testing.assert_allclose(b["poincare_y"].values[..., [66, 133, 200]],
+                               a["poincare_y"].values, atol=1e-6)
+    np.testing.assert_allclose(b["y_rms"].values, a["y_rms"].values, rtol=1e-6)
+    np.testing.assert_allclose(b["force_mean_N"].values, a["force_mean_N"].values, rtol=1e-6)
+    assert b.attrs["section"].startswith("mesh:stage1: the Poincare samples once per cycle")
+    assert b["period"].attrs["units"] == "cycles of mesh 'stage1'"
+    with pytest.raises(ConfigError, match="needs method 'adaptive': rk4 restarts"):
+        geardyn.sweep(model, speed=(1500.0, 2500.0, 2), section="mesh:stage1")

@@ -92,6 +92,10 @@ class Response:
     series_periods : int or None
         Periods covered by ``time``/``states`` (the last ones) when fewer than ``periods``;
         None: all of them.
+    section, section_cycles : str, int
+        ``"T"`` and 1: the Poincare samples and the periods are once per T; ``"mesh:NAME"``
+        and the cycles of that mesh per T: once per cycle of that mesh (``periods``,
+        ``transient``, ``period`` and :attr:`mesh_period` then count its cycles).
     """
 
     model: Model
@@ -116,6 +120,10 @@ class Response:
     wall_time_s: float = 0.0
     series_periods: int | None = None
     mesh_stats: list = field(default_factory=list)
+    #: where the Poincare section is taken: "T" (once per common period T) or "mesh:NAME"
+    #: (once per cycle of that mesh, ``section_cycles`` of them per T)
+    section: str = "T"
+    section_cycles: int = 1
 
     # ---- convenient views ----------------------------------------------------------------
     @property
@@ -152,8 +160,9 @@ class Response:
     @property
     def mesh_period(self) -> float:
         """T [t_bar]: the period of the Poincare samples (2 pi / w_bar for a pair; for a train
-        the common period of all its excitations)."""
-        return self.system.period(self.omega)
+        the common period of all its excitations, or with ``section = "mesh:NAME"`` one cycle
+        of that mesh, T / section_cycles)."""
+        return self.system.period(self.omega) / self.section_cycles
 
     def stiffness_ratio(self, t=None, mesh=None) -> np.ndarray:
         """k(t)/k_m at the sample times (or at ``t``)."""
@@ -183,7 +192,7 @@ class Response:
         if i is None:
             raise ConfigError(f"unknown state '{component}' (states: {', '.join(names)})")
         order, amp = amplitude_spectrum(self.states[:-1, i], self.samples_per_period)
-        return order / self.system.ref_cycles, amp
+        return order * self.section_cycles / self.system.ref_cycles, amp
 
     @property
     def summary(self) -> dict:
@@ -207,8 +216,8 @@ class Response:
              "back_contact_fraction": self.stats["back_contact_fraction"],
              "units": {"y": "b (half backlash)", "omega": "w/wn", "speed_rpm": "rpm (driving gear)",
                        "t": "wn t", "decay_time": "t_bar (1/wn)",
-                       "transient_needed": "mesh periods", "lyapunov": "1/t_bar",
-                       "lyapunov_per_period": "1/mesh period"},
+                       "transient_needed": self._period_word(), "lyapunov": "1/t_bar",
+                       "lyapunov_per_period": "1/" + self._period_word(one=True)},
              "method": self.method, **{k: v for k, v in self.options.items()},
              "periods": self.periods, "transient": self.transient,
              "counters": {k: v for k, v in self.counters.items() if k != "tangents"},
@@ -222,7 +231,7 @@ class Response:
             s["series_note"] = (
                 f"the time series (response.nc / timeseries.csv, the time history, spectrum "
                 f"and phase portrait) holds the last {self.series_periods} of the "
-                f"{self.periods} kept {'periods T' if model.is_train else 'mesh periods'}; "
+                f"{self.periods} kept {self._period_word()}; "
                 "the statistics, the Poincare samples and "
                 "the Lyapunov exponent cover all of them")
         s["units"].update({k: u for k, (u, _) in quantity_names(system).items()})
@@ -240,14 +249,44 @@ class Response:
             s["units"]["speed_rpm"] = f"rpm ('{model.train.input}', the input)"
             s["units"]["omega"] = f"w/wn of mesh '{system.meshes[0].name}'"
             s["units"]["y"] = "b of each mesh"
+            T = system.period(self.omega)
+            c = system.max_cycles
             s["period_T"] = {
                 "t_bar": T, "seconds": T / system.omega_n,
                 "input_revolutions": float(per["input_revolutions"]),
+                "input_revolutions_exact": str(per["input_revolutions"]),
                 "mesh_cycles": {m.name: m.cycles for m in system.meshes},
+                "torque_order_cycles": {t.label: t.cycles for t in system.torques},
+                "fastest_cycles": c,
+                "long": c > settings.LONG_PERIOD_CYCLES,
                 "note": ("the Poincare samples are taken, and periods counted, once per T: "
                          "the common period of every mesh frequency and torque order")}
+            kept = self.periods / self.section_cycles  # periods T
+            s["cycles_run"] = {
+                "kept": {m.name: kept * m.cycles for m in system.meshes},
+                "transient": {m.name: self.transient / self.section_cycles * m.cycles
+                              for m in system.meshes},
+                "note": "cycles of each mesh in the kept and the discarded time"}
+            if self.section != "T":
+                s["section"] = self.section
+                s["period_T"]["note"] = (
+                    f"the Poincare samples are taken, and periods counted, once per cycle of "
+                    f"mesh '{self.section[5:]}' ({self.section_cycles} per T, T / "
+                    f"{self.section_cycles} = {self.mesh_period:.6g} t_bar): a period-n "
+                    "response repeats after n of its cycles; the other excitations are not in "
+                    "step with it, so a response periodic only in T is not period-n here "
+                    "(docs/trains.md, 'Section per mesh cycle')")
             s["meshes"] = self.mesh_table()
         return s
+
+    def _period_word(self, one: bool = False) -> str:
+        """What the periods count: mesh periods (a pair), periods T (a train), cycles of a
+        mesh (a mesh section); ``one``: the singular."""
+        if self.section != "T":
+            return f"{'cycle' if one else 'cycles'} of mesh '{self.section[5:]}'"
+        if self.model.is_train:
+            return "period T" if one else "periods T"
+        return "mesh period" if one else "mesh periods"
 
     def mesh_table(self) -> list[dict]:
         """Per mesh: name, y_max, y_min, y_rms [b], contact_loss_fraction,
@@ -275,7 +314,9 @@ class Response:
         st = self.mesh_stats[m]
         if "force_max" not in st:
             return {}
-        return mesh_quantities(self.system, m, st, self.periods)
+        # periods T (the kept periods count cycles of one mesh with a mesh section)
+        periods = self.periods if self.section_cycles == 1 else self.periods / self.section_cycles
+        return mesh_quantities(self.system, m, st, periods)
 
     def dte(self, t=None, states=None, mesh=None) -> np.ndarray:
         """The dynamic transmission error y_d = y + e(t) of a mesh [b] (the seed's Eq. 1-2)."""
@@ -413,29 +454,33 @@ class Response:
                        header=",".join(header), comments="", fmt="%.12g")
 
 
-def transient_check(system, omega: float, transient: int, from_rest: bool = True) -> dict:
+def transient_check(system, omega: float, transient: int, from_rest: bool = True,
+                    section_cycles: int = 1) -> dict:
     """Compare the transient (``transient`` periods T at w_bar ``omega``) with
     ``SETTLE_DECAY_TIMES`` slowest decay times tau of the linear system in contact
     (:func:`geardyn.numerics.linear.decay_time`), and warn when it is shorter and the run starts
     from rest (the static equilibrium; a given initial state may already be near the response).
 
     Returns ``{"decay_time": tau [t_bar] or None (undamped), "transient_needed": periods T or
-    None, "mode": the degree of freedom of the slowest mode}``."""
+    None, "mode": the degree of freedom of the slowest mode}``. With ``section_cycles`` = c the
+    periods are T / c (a mesh section: one cycle of that mesh)."""
     from .model.system import as_system
     from .numerics.linear import decay_time
     system = as_system(system)
     tau, mode = decay_time(system)
     # periods T (for a pair the mesh period): the reference frequency over its cycles per T
-    need = transient_needed(tau, omega / system.ref_cycles)
+    need = transient_needed(tau, omega * section_cycles / system.ref_cycles)
     # a transient that is not a whole number is refused by the integrator, with its message
     valid = isinstance(transient, (int, np.integer)) and not isinstance(transient, bool)
     if from_rest and valid and need is not None and transient < need:
-        T = system.period(omega)
+        T = system.period(omega) / section_cycles
+        word = ("mesh cycles" if section_cycles > 1 else
+                "periods T" if system.max_cycles > 1 else "mesh periods")
         warnings.warn(
-            f"the transient of {transient} mesh periods ({transient * T:.4g} t_bar at "
+            f"the transient of {transient} {word} ({transient * T:.4g} t_bar at "
             f"w_bar = {omega:g}) is shorter than {SETTLE_DECAY_TIMES:g} decay times of the "
             f"slowest mode in y ({mode}, tau = {tau:.4g} t_bar): the response may not have "
-            f"settled; a transient of {need} mesh periods lets it decay to "
+            f"settled; a transient of {need} {word} lets it decay to "
             f"e^-{SETTLE_DECAY_TIMES:g}", stacklevel=3)
     return {"decay_time": None if not math.isfinite(tau) else tau, "transient_needed": need,
             "mode": mode}
@@ -469,7 +514,8 @@ def simulate(model, omega: float | None = None, *, speed: float | None = None,
              method: str | None = None, steps_per_period: int | None = None,
              rtol: float | None = None, atol: float | None = None, initial=None,
              samples_per_period: int | None = None, lyapunov: bool | None = None,
-             series_periods: int | None = None, progress=None) -> Response:
+             series_periods: int | None = None, progress=None,
+             section: str | None = None) -> Response:
     """Simulate one operating point and analyse the steady response.
 
     Parameters
@@ -513,6 +559,14 @@ def simulate(model, omega: float | None = None, *, speed: float | None = None,
         Lyapunov exponent always cover all ``periods``.
     progress : callable(done, total), optional
         Called with the periods done after each compiled slice (about a quarter second).
+    section : str, optional
+        Where the Poincare section is taken: ``"T"`` (default) once per common period T;
+        ``"mesh:NAME"`` once per cycle of the mesh NAME (the adaptive method), for a train
+        whose T spans many cycles (a hunting-tooth train's thousands). ``periods``,
+        ``transient``, ``series_periods`` and "period-n" then count cycles of that mesh
+        (defaults: 200 kept, ceil(500 c_NAME / c) discarded, c the fastest excitation's cycles
+        per T), the statistics cover the kept cycles (not necessarily a whole T), and a
+        response that repeats only after T shows as not period-n (docs/trains.md).
 
     Returns
     -------
@@ -525,11 +579,13 @@ def simulate(model, omega: float | None = None, *, speed: float | None = None,
     """
     model, omega, speed = _resolve(model, omega, speed)
     system = model.system
+    section, c_s = section_of(system, section)
     sim = simulation_defaults(model)
     defaults = {**settings.SIMULATE, **sim}
     periods = int(defaults["periods"]) if periods is None else periods
     if transient is None:
-        transient = int(sim["transient"]) if "transient" in sim else default_transient(system)
+        transient = int(sim["transient"]) if "transient" in sim else \
+            default_transient(system, c_s)
     if method is None:
         method = defaults["method"]
         try:
@@ -544,6 +600,11 @@ def simulate(model, omega: float | None = None, *, speed: float | None = None,
         lyapunov = integ.capabilities.lyapunov
     if lyapunov and not integ.capabilities.lyapunov:
         raise ConfigError(f"the {integ.name} method does not compute Lyapunov exponents")
+    if section != "T" and not integ.capabilities.sections:
+        takers = [m for m in integrators.names() if integrators.get(m).capabilities.sections]
+        raise ConfigError(f"section = {section!r} (once per mesh cycle) needs the "
+                          f"{' or '.join(takers)} method: {integ.name} restarts its excitation "
+                          "tables every period T")
     if initial is None and "initial" in sim:
         initial = sim["initial"]
     check_common(omega, periods, transient)
@@ -551,20 +612,27 @@ def simulate(model, omega: float | None = None, *, speed: float | None = None,
         from .numerics.integrators.rk4 import check_steps, steps_per_T
         check_steps(system, omega, opts.steps_per_period, speed)
         M = steps_per_T(system, opts.steps_per_period)
-    else:
-        M = int(opts.samples_per_period) * system.max_cycles  # per period T
-    K = _series_periods(series_periods, periods, M, integ, system.n_state, system.max_cycles)
+    else:  # per period T (per mesh cycle with a mesh section)
+        M = -(-int(opts.samples_per_period) * system.max_cycles // c_s)
+    K = _series_periods(series_periods, periods, M, integ, system.n_state,
+                        -(-system.max_cycles // c_s))
+    word = (f"cycles of mesh '{section[5:]}'" if section != "T" else
+            "periods T" if system.max_cycles > 1 else "mesh periods")
     check_memory(memory_estimate(method, periods, K, M, lyapunov, system.n_state),
-                 f"simulate ({periods} kept mesh periods, a time series of {K} periods x {M} "
-                 f"{'steps' if integ.capabilities.lanes else 'samples'} per period)",
+                 f"simulate ({periods} kept {word}, a time series of {K} of them x {M} "
+                 f"{'steps' if integ.capabilities.lanes else 'samples'} each)",
                  "lower periods (--periods), series_periods (--series-periods) or "
                  + ("steps_per_period (--steps-per-period)" if integ.capabilities.lanes else
-                    "samples_per_period (--samples-per-period)"))
-    settle = transient_check(system, omega, transient, from_rest=initial is None)
+                    "samples_per_period (--samples-per-period)")
+                 + (", or take the section once per mesh cycle (section = 'mesh:NAME', "
+                    "--section mesh:NAME)" if section == "T" and system.max_cycles > 1 else ""))
+    settle = transient_check(system, omega, transient, from_rest=initial is None,
+                             section_cycles=c_s)
+    extra = {"section_cycles": c_s} if c_s != 1 else {}
     run = raise_for_status(integ.run(system, omega, periods=periods, transient=transient,
                                      options=opts, initial=initial, store=True,
                                      lyapunov=lyapunov, progress=progress,
-                                     series_periods=K if K < periods else None))
+                                     series_periods=K if K < periods else None, **extra))
     if not run.mesh_stats:  # scipy's statistics: from the stored series
         run.mesh_stats = [dict(run.stats)]
     # the amplitudes the period tolerance is relative to: from the statistics (every RK4 step,
@@ -586,7 +654,7 @@ def simulate(model, omega: float | None = None, *, speed: float | None = None,
                     f"{100 * d:.3g} % of its peak-to-peak between the first and the second half "
                     f"of the {periods} kept periods; classified non-periodic (settled: false); "
                     "give a longer transient"
-                    + (f" (>= {settle['transient_needed']} mesh periods)"
+                    + (f" (>= {settle['transient_needed']} {word})"
                        if settle["transient_needed"] and transient < settle["transient_needed"]
                        else ""), stacklevel=2)
                 break
@@ -594,7 +662,7 @@ def simulate(model, omega: float | None = None, *, speed: float | None = None,
             period = None
     iy0 = system.mesh_state_index(0)
     zero_one_k = zero_one_K(run.poincare[:, iy0])
-    kept_time = periods * 2 * math.pi * system.ref_cycles / omega  # periods * T
+    kept_time = periods * 2 * math.pi * system.ref_cycles / omega / c_s  # periods * T (/ c_s)
     label = classify(period, run.lyapunov, zero_one_k, kept_time=kept_time,
                      samples=len(run.poincare), settled=settled)
     # K only from enough samples (None otherwise), and why not
@@ -611,17 +679,35 @@ def simulate(model, omega: float | None = None, *, speed: float | None = None,
                     classification=label, counters=run.counters, diagnostics=diagnostics,
                     lyapunov=run.lyapunov, lyapunov_trace=run.lyapunov_trace,
                     wall_time_s=run.wall_time_s, series_periods=K if K < periods else None,
-                    mesh_stats=run.mesh_stats)
+                    mesh_stats=run.mesh_stats, section=section, section_cycles=c_s)
 
 
-def default_transient(system) -> int:
+def section_of(system, section: str | None) -> tuple[str, int]:
+    """(``"T"`` or ``"mesh:NAME"``, cycles of the section's period per T) of ``section``
+    (None: ``"T"``, once per common period T), the mesh name checked."""
+    if section is None or section == "T":
+        return "T", 1
+    if not isinstance(section, str) or not section.startswith("mesh:"):
+        raise ConfigError(f"section must be 'T' (once per common period T) or 'mesh:NAME' (once "
+                          f"per cycle of a mesh), got {section!r}", keywords=("section",))
+    name = section[5:]
+    names = system.mesh_names
+    if name not in names:
+        raise ConfigError(f"section {section!r}: unknown mesh '{name}' (meshes: "
+                          f"{', '.join(names)})", keywords=("section",))
+    return section, int(system.meshes[names.index(name)].cycles)
+
+
+def default_transient(system, section_cycles: int = 1) -> int:
     """The default transient [periods T]: as many cycles of the fastest excitation as a pair's
     default (``settings.SIMULATE['transient']`` mesh periods; a pair's T is one cycle), so
     ceil(500 / c) for a train whose T spans c cycles of its fastest excitation, a mesh or a
     torque order (8 T for a 21/67 x 23/71 gearbox, whose T holds 67 stage-1 cycles: 500 T
     would be 33,500 of them).
-    :func:`transient_check` still warns where the slowest mode needs longer."""
-    return max(1, math.ceil(DEFAULT_TRANSIENT / system.max_cycles))
+    :func:`transient_check` still warns where the slowest mode needs longer. With a mesh
+    section (``section_cycles`` = c_s cycles of that mesh per T) the same time in its cycles,
+    ceil(500 c_s / c)."""
+    return max(1, math.ceil(DEFAULT_TRANSIENT * section_cycles / system.max_cycles))
 
 
 def _series_periods(series_periods, periods: int, M: int, integ, n_state: int = 10,

@@ -33,6 +33,11 @@ def register(sub) -> None:
                         "T, c the cycles of its fastest excitation (mesh or torque order) in T; "
                         "noted in summary.json); the statistics, Poincare map and Lyapunov "
                         "exponent cover all --periods")
+    p.add_argument("--section", default=None, metavar="T|mesh:NAME",
+                   help="where the Poincare section is taken: T (default), once per common "
+                        "period T; mesh:NAME, once per cycle of that mesh (adaptive method), "
+                        "for a train whose T spans thousands of cycles: --periods, "
+                        "--transient and period-n then count its cycles (docs/trains.md)")
     p.add_argument("--lyapunov", action=argparse.BooleanOptionalAction, default=None,
                    help="compute the largest Lyapunov exponent (default: on, except for "
                         "--method scipy); --no-lyapunov skips it (about half the cost)")
@@ -50,11 +55,13 @@ def run(args) -> int:
         from ..errors import ConfigError
         raise ConfigError(f"--mesh: unknown mesh '{args.mesh}' (meshes: "
                           f"{', '.join(model.system.mesh_names)})")
+    if model.is_train:  # up front: what a period T is, before a run that counts them
+        print(period_line(model, args.section), file=sys.stderr)
     resp = simulate(model, **op, periods=args.periods, transient=args.transient,
                     method=args.method, steps_per_period=args.steps_per_period, rtol=args.rtol,
                     atol=args.atol, initial=args.initial,
                     samples_per_period=args.samples_per_period, lyapunov=args.lyapunov,
-                    series_periods=args.series_periods)
+                    series_periods=args.series_periods, section=args.section)
     paths = resp.save(args.out, fmt=args.format, mesh=args.mesh)
     s = resp.summary
     where = f"w_bar = {resp.omega:.6g}"
@@ -63,8 +70,10 @@ def run(args) -> int:
     if model.is_train:
         T = s["period_T"]
         revs = f"{T['input_revolutions']:.4g}"
+        sec = ("" if resp.section == "T" else
+               f", sampled once per cycle of mesh {resp.section[5:]}")
         print(f"{model.name}: {where}: {resp.classification} (periods of T = {T['seconds']:.4g} s "
-              f"= {revs} input revolution{'' if revs == '1' else 's'}; {resp.method}, "
+              f"= {revs} input revolution{'' if revs == '1' else 's'}{sec}; {resp.method}, "
               f"{resp.wall_time_s:.2f} s)")
         for row in s["meshes"]:  # the force range is on the engineering line
             print(f"  mesh {row['name']}: y rms {row['y_rms']:.4g} b, peak-to-peak "
@@ -82,7 +91,7 @@ def run(args) -> int:
     if resp.lyapunov is not None:
         diag.append(f"largest Lyapunov exponent {resp.lyapunov:.4g} per unit t_bar "
                     f"({resp.lyapunov * resp.mesh_period:.4g} per "
-                    f"{'period T' if model.is_train else 'mesh period'})")
+                    f"{resp._period_word(one=True)})")
     k01 = resp.diagnostics.get("zero_one_K")
     if k01 is not None and k01 == k01:
         diag.append(f"0-1 test K = {k01:.3f}")
@@ -93,6 +102,20 @@ def run(args) -> int:
     for path in paths:
         print(f"wrote {path}", file=sys.stderr)
     return 0
+
+
+def period_line(model, section=None) -> str:
+    """A train's common period T and its cycles, in one line (printed before a run)."""
+    per = model.train.periods()
+    revs = per["input_revolutions"]
+    s = model.system
+    cycles = [f"{m.name} {m.cycles:,}" for m in s.meshes] + [
+        f"{t.label} {t.cycles:,}" for t in s.torques]
+    where = ("the Poincare section, --periods and --transient count T" if section in (None, "T")
+             else f"the section is taken once per cycle of mesh {section[5:]}, and --periods and "
+                  "--transient count its cycles")
+    return (f"{model.name}: common period T = {revs} = {float(revs):,.6g} input revolutions; "
+            f"cycles per T: {', '.join(cycles)}; {where}")
 
 
 def _engineering_line(q: dict) -> str:

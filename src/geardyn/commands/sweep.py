@@ -42,6 +42,11 @@ def add_sweep_options(p, periods_default=None) -> None:
                    help=f"RK4 steps per shortest excitation period (default {STEPS_DEFAULT})")
     p.add_argument("--rtol", type=float, default=None, help="adaptive rtol (default 1e-8)")
     p.add_argument("--atol", type=float, default=None, help="adaptive atol [b] (default 1e-10)")
+    p.add_argument("--section", default=None, metavar="T|mesh:NAME",
+                   help="where the Poincare section is taken: T (default), once per period T; "
+                        "mesh:NAME, once per cycle of that mesh of a train (--method "
+                        "adaptive): --periods, --transient and period-n then count its cycles "
+                        "(docs/trains.md)")
     add_parallel_args(p)
     p.add_argument("--lyapunov", action="store_true",
                    help="also compute the largest Lyapunov exponent of every point")
@@ -60,6 +65,8 @@ def sweep_kwargs(args) -> dict:
           "samples": args.samples, "method": args.method, "workers": args.workers,
           "scheduler": args.scheduler, "lyapunov": args.lyapunov, "out_dir": args.out,
           "resume": args.resume}
+    if args.section is not None:
+        kw["section"] = args.section
     if getattr(args, "starts", None) is not None:  # sweep only (study has no --starts)
         kw["starts"] = args.starts
     kw.update(method_options(args, steps_default=STEPS_DEFAULT))

@@ -91,14 +91,16 @@ def method_settings(method, steps_per_period, rtol, atol) -> tuple[int, float, f
     return 0, float(rtol), float(atol)
 
 
-def default_periods(system) -> tuple[int, int]:
+def default_periods(system, section_cycles: int = 1) -> tuple[int, int]:
     """The default (kept periods, transient) of a sweep, map or study point [periods T]: a
     pair's ``settings.SWEEP`` 800 and 200 mesh periods; a train whose T holds c > 1 cycles of
     its fastest excitation (a mesh or a torque order) as many of those cycles, max(100,
     ceil(800 / c)) and ceil(200 / c) periods T (``train_min_periods``: never fewer Poincare
     samples than the 0-1 test needs), as :func:`geardyn.simulate` scales its transient. The
-    two-stage example (c = 67): 100 and 3 periods T instead of 800 and 200 (67,000 cycles)."""
-    c = int(system.max_cycles)
+    two-stage example (c = 67): 100 and 3 periods T instead of 800 and 200 (67,000 cycles).
+    With a mesh section (``section_cycles`` of its periods per T) c is the fastest
+    excitation's cycles per section period, c / section_cycles."""
+    c = system.max_cycles / section_cycles
     if c <= 1:
         return int(DEFAULT_PERIODS), int(DEFAULT_TRANSIENT)
     periods = min(DEFAULT_PERIODS, max(settings.SWEEP["train_min_periods"],
@@ -114,18 +116,28 @@ def period_word(system) -> str:
 
 def chunk_settings(st: dict) -> dict:
     """The settings every chunk of a plan shares (the :class:`~.engine.ChunkSpec` fields)."""
-    return {k: st[k] for k in ("method", "periods", "transient", "samples", "steps_per_period",
-                               "rtol", "atol", "lyapunov", "initial")}
+    out = {k: st[k] for k in ("method", "periods", "transient", "samples", "steps_per_period",
+                              "rtol", "atol", "lyapunov", "initial")}
+    if st.get("section_cycles", 1) != 1:
+        out["section_cycles"] = st["section_cycles"]
+    return out
 
 
 def _settings(model, direction, periods, transient, samples, method, steps_per_period,
-              rtol, atol, lyapunov, workers):
+              rtol, atol, lyapunov, workers, section=None):
     if direction not in DIRECTIONS:
         raise ConfigError(f"direction must be one of {', '.join(DIRECTIONS)}, got {direction!r}")
     if method not in SWEEP_METHODS:
         raise ConfigError(f"unknown sweep method '{method}' (sweep methods: "
                           f"{', '.join(SWEEP_METHODS)}; the scipy reference is for single points)")
-    P0, T0 = default_periods(model.system)
+    from ..simulate import section_of
+    section, c_s = section_of(model.system, section)
+    if section != "T" and not integrators.get(method).capabilities.sections:
+        takers = [m for m in SWEEP_METHODS if integrators.get(m).capabilities.sections]
+        raise ConfigError(f"section = {section!r} (once per mesh cycle) needs method "
+                          f"{' or '.join(repr(m) for m in takers)}: {method} restarts its "
+                          "excitation tables every period T")
+    P0, T0 = default_periods(model.system, c_s)
     periods = _int("periods", P0 if periods is None else periods, 1)
     transient = _int("transient", T0 if transient is None else transient, 0)
     samples = _int("samples", min(DEFAULT_SAMPLES, periods) if samples is None else samples, 1)
@@ -140,10 +152,13 @@ def _settings(model, direction, periods, transient, samples, method, steps_per_p
     initial = None
     if "initial" in sim:
         initial = tuple(float(v) for v in initial_state(model.system, sim["initial"]))
-    return {"direction": direction, "periods": periods, "transient": transient,
-            "samples": samples, "method": method, "steps_per_period": N, "rtol": float(rtol),
-            "ref_cycles": model.system.ref_cycles,
-            "atol": float(atol), "lyapunov": lyapunov, "initial": initial}
+    out = {"direction": direction, "periods": periods, "transient": transient,
+           "samples": samples, "method": method, "steps_per_period": N, "rtol": float(rtol),
+           "ref_cycles": model.system.ref_cycles,
+           "atol": float(atol), "lyapunov": lyapunov, "initial": initial}
+    if section != "T":  # only then (a sweep once per T hashes as before)
+        out.update(section=section, section_cycles=c_s)
+    return out
 
 
 def _check_transient(axis, st) -> None:
@@ -162,14 +177,15 @@ def _check_transient(axis, st) -> None:
         if id(m) not in taus:
             taus[id(m)] = decay_time(m.system)
         tau, mode = taus[id(m)]
-        need = transient_needed(tau, w / m.system.ref_cycles)
+        need = transient_needed(tau, w * st.get("section_cycles", 1) / m.system.ref_cycles)
         if need is not None and st["transient"] < need:
             short.append((need, i, tau, mode))
     if not short:
         return
     need, i, tau, mode = max(short)
     name = axis["name"]
-    word = period_word(axis["models"][i].system)
+    word = (f"cycles of mesh '{st['section'][5:]}'" if "section" in st
+            else period_word(axis["models"][i].system))
     warnings.warn(
         f"the transient of {st['transient']} {word} is shorter than "
         f"{SETTLE_DECAY_TIMES:g} decay times of the slowest mode in y at {len(short)} of the "
@@ -273,6 +289,10 @@ def _meta(model, axis, st, groups):
              "period_convention": "period = -1: no period found (non-periodic or failed)",
              "continuation": "up/down: each point starts from the final state of the previous "
                              "one; after a failed point from the static equilibrium"}
+    if "section" in st:
+        attrs["section"] = (f"{st['section']}: the Poincare samples once per cycle of mesh "
+                            f"'{st['section'][5:]}' ({st['section_cycles']} per T); periods, "
+                            "transient and period count its cycles")
     chunk_direction = {s.key: s.direction for g in groups for s in g}
     return {"hash": h, "summary": summary, "attrs": attrs, "chunk_direction": chunk_direction}
 
@@ -394,7 +414,8 @@ def _run_dask(groups, results, store, prog, scheduler):
 def sweep(model, *, omega=None, speed=None, param=None, at_omega=None, at_speed=None,
           direction="independent", periods=None, transient=None, samples=None, method="rk4",
           steps_per_period=128, rtol=None, atol=None, workers=None, scheduler=None,
-          lyapunov=False, out_dir=None, resume=False, progress=None, starts=None):
+          lyapunov=False, out_dir=None, resume=False, progress=None, starts=None,
+          section=None):
     """Sweep the speed, w_bar or any numeric config key; steady response at every point.
 
     Parameters
@@ -458,6 +479,11 @@ def sweep(model, *, omega=None, speed=None, param=None, at_omega=None, at_speed=
         static equilibrium (see :mod:`geardyn.sweep.multistart`) -- and the distinct attractors
         of each point with their basin share (dimension ``attractor``, NaN-padded). The plain
         variables are those of start 0. Without ``starts`` nothing changes.
+    section : str, optional
+        ``"T"`` (default): the Poincare section once per period T; ``"mesh:NAME"``: once per
+        cycle of that mesh of a train (``method="adaptive"``), the periods, transient and
+        period-n counting its cycles (as :func:`geardyn.simulate`'s ``section``;
+        docs/trains.md).
 
     Returns
     -------
@@ -474,10 +500,13 @@ def sweep(model, *, omega=None, speed=None, param=None, at_omega=None, at_speed=
     if progress is not None and not callable(progress):
         raise ConfigError("progress must be a callable(done, total) or None")
     st = _settings(model, direction, periods, transient, samples, method, steps_per_period,
-                   rtol, atol, lyapunov, workers)
+                   rtol, atol, lyapunov, workers, section)
     K = 1
     if starts is not None:  # multi-start: st["starts"] only then (plain sweeps hash as before)
         K = st["starts"] = _int("starts", starts, 1)
+        if "section" in st:
+            raise ConfigError("starts (several initial states per point) takes the section "
+                              "once per period T; give no section", keywords=("starts",))
         if st["direction"] != "independent":
             raise ConfigError(f"starts (several initial states per point) needs direction "
                               f"'independent'; {st['direction']!r} continues one state from "
@@ -603,7 +632,8 @@ def study(model, *, vary, values, omega=None, speed=None, direction="independent
                    sweep_kwargs.get("transient"), sweep_kwargs.get("samples"),
                    sweep_kwargs.get("method", "rk4"), sweep_kwargs.get("steps_per_period", 128),
                    sweep_kwargs.get("rtol"), sweep_kwargs.get("atol"),
-                   sweep_kwargs.get("lyapunov", False), sweep_kwargs.get("workers"))
+                   sweep_kwargs.get("lyapunov", False), sweep_kwargs.get("workers"),
+                   sweep_kwargs.get("section"))
     n = _points_requested(omega, speed, None)
     if n is not None:  # the variants' datasets are held together, and once more when stacked
         _check_memory(len(variants) * n, st, sweep_kwargs.get("workers"),

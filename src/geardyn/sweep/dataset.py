@@ -87,7 +87,9 @@ def assemble(axis: dict, directions: list[str], settings: dict, results: dict, m
     settled = np.full((D, n), -1, dtype=np.int8)
     K01 = np.full((D, n), np.nan)
     omegas = np.asarray(axis["omegas"], dtype=float)
-    ref_cycles = float(settings.get("ref_cycles", 1))
+    # a mesh section: the periods are T / section_cycles
+    c_s = int(settings.get("section_cycles", 1))
+    ref_cycles = float(settings.get("ref_cycles", 1)) / c_s
     # the 0-1 test of every point at once (threads share the points); NaN for failed points
     if S >= ZERO_ONE_MIN_SAMPLES:
         K01 = zero_one_many(py.reshape(D * n, S)).reshape(D, n)
@@ -132,12 +134,15 @@ def assemble(axis: dict, directions: list[str], settings: dict, results: dict, m
                                                          "long_name": long_name})
     names = quantity_names(axis["models"][0].system)
     systems = [m.system for m in axis["models"]]
-    q = quantity_arrays(systems, stats, STAT_NAMES, settings["periods"])
+    q = quantity_arrays(systems, stats, STAT_NAMES,
+                        settings["periods"] if c_s == 1 else settings["periods"] / c_s)
     mesh_names = list(systems[0].mesh_names)
     regimes = [_impact_regimes(stats, col, failed, m) for m in range(nm)]
     if nm > 1:
         data.update(_per_mesh_variables(mesh_names, P, stats, col, regimes, dims2, dims3))
         data["period"][2]["units"] = "periods T (the common period of the excitations)"
+    if c_s != 1:
+        data["period"][2]["units"] = f"cycles of mesh '{settings['section'][5:]}'"
     for qname, (units, long_name) in names.items():
         if nm == 1:
             data[qname] = (dims2, q[qname][..., 0], {"units": units, "long_name": long_name})

@@ -90,6 +90,8 @@ class ChunkSpec:
     atol: float
     lyapunov: bool
     initials: tuple | None = None
+    #: the Poincare section once per T / section_cycles (a mesh section, adaptive only)
+    section_cycles: int = 1
 
 
 def lane_initials(spec: ChunkSpec) -> list | None:
@@ -151,9 +153,10 @@ def _rk4(spec: ChunkSpec, systems, omegas, initial):
 def _adaptive_one(spec: ChunkSpec, system, omega, initial):
     """One point with the chunk's point-by-point method (adaptive, tolerances rtol/atol)."""
     ad = integrators.get(spec.method)
+    extra = {"section_cycles": spec.section_cycles} if spec.section_cycles != 1 else {}
     r = ad.run(system, float(omega), periods=spec.periods, transient=spec.transient,
                options=ad.options(rtol=spec.rtol, atol=spec.atol), initial=initial,
-               store=False, lyapunov=spec.lyapunov)
+               store=False, lyapunov=spec.lyapunov, **extra)
     if r.status != OK:
         return (None, None, None, math.nan, True, r.message[:200])
     return (r.poincare[-spec.samples:][:, _columns(system)], r.final_state,

@@ -208,7 +208,7 @@ def _grid(flat_ds, flat: dict, N: int, M: int, model, key: str, pvals):
 def regime_map(model, *, omega=None, speed=None, param=None, direction="independent",
                periods=None, transient=None, samples=None, method="rk4", steps_per_period=128,
                rtol=None, atol=None, workers=None, scheduler=None, lyapunov=False,
-               out_dir=None, resume=False, progress=None):
+               out_dir=None, resume=False, progress=None, section=None):
     """The steady response on a grid: operating point (first axis) x a numeric config key.
 
     Parameters
@@ -232,8 +232,10 @@ def regime_map(model, *, omega=None, speed=None, param=None, direction="independ
     periods, transient, samples, method, steps_per_period, rtol, atol
         As in :func:`geardyn.sweep` (periods T; a train's defaults count cycles of its fastest
         excitation: :func:`geardyn.sweep.api.default_periods`).
-    workers, scheduler, lyapunov, out_dir, resume, progress
-        As in :func:`geardyn.sweep` (``progress(done, total)`` counts the N M points).
+    workers, scheduler, lyapunov, out_dir, resume, progress, section
+        As in :func:`geardyn.sweep` (``progress(done, total)`` counts the N M points;
+        ``section="mesh:NAME"``: the Poincare section once per cycle of that mesh, with the
+        adaptive method).
 
     Returns
     -------
@@ -262,7 +264,7 @@ def regime_map(model, *, omega=None, speed=None, param=None, direction="independ
         raise ConfigError("a map's second axis is a config key: give param=(KEY, START, STOP, "
                           "M)")
     st = api._settings(model, direction, periods, transient, samples, method, steps_per_period,
-                       rtol, atol, lyapunov, workers)
+                       rtol, atol, lyapunov, workers, section)
     key, prange = _key(model, param)
     first = "omega" if omega is not None else "speed"
     N = _count(first, omega if omega is not None else speed, 2)

@@ -23,13 +23,16 @@ class Capabilities:
     lanes: integrates many parameter sets in one compiled call (sweeps' fast path);
     events: locates every gap crossing exactly; tangents: carries tangent vectors (monodromy
     matrices, shooting); lyapunov: the largest Lyapunov exponent; sweeps: usable per point in
-    sweeps, maps and basins."""
+    sweeps, maps and basins; sections: takes the Poincare section (and counts its periods)
+    once per cycle of one excitation instead of once per common period T
+    (``run(..., section_cycles=c)``)."""
 
     lanes: bool = False
     events: bool = False
     tangents: bool = False
     lyapunov: bool = False
     sweeps: bool = False
+    sections: bool = False
 
 
 @dataclass(frozen=True)

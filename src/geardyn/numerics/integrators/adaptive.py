@@ -68,7 +68,7 @@ class Adaptive(Integrator):
     description = ("Dormand-Prince 5(4) with error control; every gap crossing located as an "
                    "event and restarted there")
     capabilities = Capabilities(lanes=False, events=True, tangents=True, lyapunov=True,
-                                sweeps=True)
+                                sweeps=True, sections=True)
     options_class = AdaptiveOptions
 
     def memory_bytes(self, system, *, periods, options, store, lanes=1) -> int:
@@ -80,15 +80,26 @@ class Adaptive(Integrator):
 
     def run(self, system, omega, *, periods, transient, options, initial=None, store=True,
             lyapunov=False, tangents=None, n_poincare=None, progress=None,
-            series_periods=None) -> RunResult:
+            series_periods=None, section_cycles: int = 1) -> RunResult:
         """One run; see the module docstring. ``tangents`` (n_state, k): vectors carried along
         without renormalisation (e.g. the identity, for the monodromy matrix), returned in
         ``result.monodromy``; ``lyapunov``: one renormalised vector, the largest exponent;
-        ``series_periods``: store the last that many kept periods (default all)."""
+        ``series_periods``: store the last that many kept periods (default all).
+
+        ``section_cycles`` = c > 1: the period of the run is T / c (one cycle of an excitation
+        with c cycles per T, e.g. one mesh of a train): ``periods``, ``transient``, the Poincare
+        samples, the Lyapunov renormalisation and ``period_time`` count T / c; the other
+        excitations run on in absolute time (the kernel samples at t_bar = k T_s, T_s = 2 pi
+        p[REFC] / w_bar, so only p[REFC] changes)."""
         check_common(omega, periods, transient)
-        # samples per period T: per shortest excitation period (a train's T spans many)
+        c_s = int(section_cycles)
+        if isinstance(section_cycles, bool) or c_s != section_cycles or c_s < 1:
+            raise ConfigError(f"section_cycles must be a whole number >= 1, got "
+                              f"{section_cycles!r}")
+        # samples per period T (or T / c_s): per shortest excitation period (a train's T spans
+        # many)
         rtol, atol = options.rtol, options.atol
-        M = int(options.samples_per_period) * system.max_cycles
+        M = -(-int(options.samples_per_period) * system.max_cycles // c_s)
         q0 = initial_state(system, initial)
         ns = system.n_state
         if tangents is not None and lyapunov:
@@ -102,6 +113,8 @@ class Adaptive(Integrator):
         z = np.concatenate([q0, V.T.ravel()])
         mod, lay = kernels(system)
         p = lay.pack(system, float(omega))
+        if c_s != 1:  # the kernel's period T_s = 2 pi p[REFC] / w_bar
+            p[lay.REFC] = system.ref_cycles / c_s
         Ms = stats_samples(M)
         K = int(periods if series_periods is None else series_periods)
         store_from = int(periods) - K
@@ -113,7 +126,8 @@ class Adaptive(Integrator):
         carry = np.zeros(mod.carry_size(z.size))
         max_steps = options.max_steps
         if max_steps is None:  # per excitation cycle, as the steps needed grow with them
-            max_steps = 200_000 * (periods + transient) * system.max_cycles + 1_000_000
+            max_steps = 200_000 * (periods + transient) * -(-system.max_cycles // c_s) \
+                + 1_000_000
         total = int(transient) + int(periods)
         t0 = time.perf_counter()
         done = 0
@@ -135,7 +149,7 @@ class Adaptive(Integrator):
             if dt < settings.SLICE_SECONDS:
                 chunk = max(1, min(4 * chunk, int(n_done / max(dt, 1e-6) * settings.SLICE_SECONDS)))
         wall = time.perf_counter() - t0
-        T = system.period(float(omega))
+        T = system.period(float(omega)) / c_s
         status = int(counters[4])
         message = ""
         if status == BLOWUP:
