@@ -853,6 +853,12 @@ def test_a_mesh_section_samples_once_per_cycle_of_that_mesh(tmp_path, capsys):
     np.testing.assert_allclose(b.poincare[[66, 133, 200]], a.poincare, atol=1e-8)
     np.testing.assert_allclose(b.poincare_time[[66, 133, 200]], a.poincare_time, rtol=1e-12)
     assert b.mesh_period == pytest.approx(a.mesh_period / 67, rel=1e-14)
+    # the figure's time history: the last 10 cycles of each mesh (not of "periods" of T / 67)
+    panels = [ax for ax in b.plot().axes if "(a) time history" in ax.get_title()]
+    assert len(panels) == 2
+    for ax in panels:
+        assert ax.lines[0].get_xdata()[-1] == pytest.approx(10, rel=0.02)
+        assert ax.get_title().endswith("last 10 periods")
     for ra, rb in zip(a.mesh_table(), b.mesh_table()):
         for k in ("y_rms", "y_max", "y_min", "force_mean_N", "dte_ptp_um"):
             assert rb[k] == pytest.approx(ra[k], rel=1e-8, abs=1e-9), k

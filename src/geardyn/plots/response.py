@@ -77,8 +77,9 @@ def _response_panels(resp, axs, m, last_periods, max_order, tag=""):
     # periods of the stored series: all kept ones, or the last ones of a long run
     stored = getattr(resp, "series_periods", None) or resp.periods
     # the last ``last_periods`` cycles of this mesh (a train's T spans several of them)
-    cycles = system.meshes[m].cycles
-    n_last = min(last_periods * M // cycles, stored * M) + 1
+    # ... per period of the samples (T, or one cycle of a mesh with a mesh section)
+    cycles = system.meshes[m].cycles / getattr(resp, "section_cycles", 1)
+    n_last = min(int(last_periods * M // cycles), stored * M) + 1
     t = resp.time[-n_last:]
     Y, YD = resp.states[:, iy], resp.states[:, iv]
     y = Y[-n_last:]
@@ -99,7 +100,7 @@ def _response_panels(resp, axs, m, last_periods, max_order, tag=""):
     from ..analysis.spectrum import amplitude_spectrum
     order, amp = amplitude_spectrum(Y[:-1], M)
     # frequency over this mesh's own frequency
-    order = order / system.meshes[m].cycles
+    order = order / cycles
     sel = order <= max_order
     ax.plot(order[sel], amp[sel], lw=1.0, color="C1")
     ax.set_xlabel("frequency / mesh frequency")
