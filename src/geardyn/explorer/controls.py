@@ -181,7 +181,8 @@ def apply(model: Model, changes: dict[str, str]) -> Model:
         if c.choices is not None:
             model = _with_choice(model, key, str(text).strip())
         else:
-            model = model_with_param(model, key, str(text).strip())
+            # each control sets its own key (T1 and T2 are two controls)
+            model = model_with_param(model, key, str(text).strip(), balanced=False)
     return model
 
 

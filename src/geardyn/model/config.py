@@ -323,7 +323,7 @@ def _not_continuous(model: Model, table: str, name: str) -> str | None:
     return None
 
 
-def model_with_param(model: Model, name: str, value: float) -> Model:
+def model_with_param(model: Model, name: str, value: float, balanced: bool = True) -> Model:
     """A copy of ``model`` with the numeric config key ``name`` set to ``value``.
 
     The key is looked up in the case's own parameter table (``[physical]`` keys are SI, e.g.
@@ -333,6 +333,7 @@ def model_with_param(model: Model, name: str, value: float) -> Model:
     A pair's torque keeps the steady balance (:data:`BALANCED_TORQUES`): setting ``T1`` sets
     ``T2 = T1 r2/r1`` and setting ``T2`` sets ``T1 = T2 r1/r2`` (base radii), so that a sweep,
     map, study or continuation of a torque varies the transmitted load, T1/r1 = T2/r2 [N].
+    ``balanced=False`` sets the key alone (the explorer's controls, one per key).
     """
     table = parameter_table(model)
     if table == "train":
@@ -361,7 +362,7 @@ def model_with_param(model: Model, name: str, value: float) -> Model:
         cfg[table] = (model.nondim.as_dict() if table == "nondimensional"
                       else model.physical.as_dict())
     cfg[table][name] = v
-    if table == "physical" and name in BALANCED_TORQUES:
+    if balanced and table == "physical" and name in BALANCED_TORQUES:
         other, r_other, r_own = BALANCED_TORQUES[name]
         cfg[table][other] = v * float(cfg[table][r_other]) / float(cfg[table][r_own])
     return model_from_config(cfg, source=model.source, name=model.name)
