@@ -744,3 +744,179 @@ def test_train_branch_carries_every_meshs_y(tmp_path):
         rows = list(csv.DictReader(f))
     assert float(rows[-1]["y_min_m2"]) == pytest.approx(float(ds["y_min_m2"].values[-1]),
                                                         rel=1e-11)
+
+
+def test_train_sweep_and_map_defaults_count_cycles_of_the_fastest_mesh(capsys):
+    """sweep, map and study count periods T; a train's default kept periods and transient are
+    as many cycles of its fastest excitation as a pair's 800 and 200 mesh periods, max(100,
+    ceil(800 / 67)) = 100 and ceil(200 / 67) = 3 periods T for the 21/67 x 23/71 gearbox (not
+    1000 T = 67,000 stage-1 cycles a point), with the verdicts and amplitudes of a longer run;
+    a pair keeps 800 and 200; the help says periods T."""
+    from geardyn.sweep import api
+    from geardyn.sweep.maps import regime_map
+    model = geardyn.load("examples/two_stage.toml")
+    assert api.default_periods(model.system) == (100, 3)
+    pair = geardyn.load("examples/physical.toml")
+    assert api.default_periods(pair.system) == (800, 200)
+    ds = geardyn.sweep(model, speed=(1500.0, 3000.0, 2))
+    assert (ds.attrs["periods"], ds.attrs["transient"]) == (100, 3)
+    assert ds.sizes["sample"] == 100
+    long = geardyn.sweep(model, speed=(1500.0, 3000.0, 2), periods=120, transient=20)
+    assert list(ds["classification"].values.ravel()) == list(long["classification"].values.ravel())
+    np.testing.assert_allclose(ds["y_rms"].values, long["y_rms"].values, rtol=1e-3)
+    mp = regime_map(model, speed=(1500.0, 3000.0, 2), param=("mesh.stage1.c", 800.0, 1000.0, 2))
+    assert (mp.attrs["periods"], mp.attrs["transient"]) == (100, 3)
+    for command in ("sweep", "map", "study"):
+        with pytest.raises(SystemExit):
+            main([command, "--help"])
+        text = " ".join(capsys.readouterr().out.split())
+        assert "periods T kept per point (default 800;" in text
+        assert "a train keeps max(100, ceil(800 / c)) periods T" in text
+
+
+def _hunting_tooth_train(order=1.0) -> dict:
+    """A three-stage train 19/61 x 22/67 x 25/73 (rigid shafts between the stages) with a torque
+    ripple of ``order`` per input revolution."""
+    gears, meshes, shafts = [], [], []
+    teeth = [(19, 61), (22, 67), (25, 73)]
+    for i, (zp, zg) in enumerate(teeth, start=1):
+        gears += [_gear(f"p{i}", zp, 0.0013 * zp, 1e-4 * i), _gear(f"g{i}", zg, 0.0013 * zg,
+                                                                    1e-3 * i)]
+        meshes.append({"name": f"s{i}", "driving": f"p{i}", "driven": f"g{i}", "km": 4e8,
+                       "c": 800.0, "b": 20e-6, "ea": 10e-6})
+        if i > 1:
+            shafts.append({"name": f"sh{i}", "between": [f"g{i - 1}", f"p{i}"], "rigid": True})
+    return {"train": {"input": "p1", "output": "g3", "input_torque": 50.0,
+                      "torque_harmonics": [[order, 2.0, 0.0]]},
+            "gear": gears, "mesh": meshes, "shaft": shafts}
+
+
+def test_a_long_common_period_is_stated_and_warned_about():
+    """T of 19/61 x 22/67 x 25/73 with a torque order 1 is 61 x 67 = 4087 input revolutions,
+    77,653 stage-1 cycles (19 x 4087; stage 2 418/61 and stage 3 10450/4087 cycles per
+    revolution): warned about at load, with the cycles, beyond LONG_PERIOD_CYCLES = 1000;
+    the examples (23 and 67 cycles) load silently. `params` states T and its cycles."""
+    import warnings
+
+    from geardyn import settings
+    with pytest.warns(UserWarning, match=r"common period T of its excitations is 4087 = 4,087 "
+                                         r"input revolutions, 77,653 cycles of s1 \(s1 77,653, "
+                                         r"s2 28,006, s3 10,450, torque order 1 4,087") as rec:
+        model = geardyn.load(_hunting_tooth_train())
+    assert len(rec) == 1 and "--section mesh:NAME" in str(rec[0].message)
+    per = model.train.periods()
+    assert per["input_revolutions"] == 4087 and per["mesh"] == [19 * 4087, 28006, 10450]
+    assert per["mesh"][1] * 61 == 418 * 4087 and per["mesh"][2] == 10450
+    assert settings.LONG_PERIOD_CYCLES < 10450 < 77653
+    for f in ("examples/two_stage.toml", "examples/idler_train.toml"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            geardyn.load(f)
+
+
+def test_torque_orders_are_exact_fractions():
+    """A torque order "22/7" is taken exactly (T = 7 input revolutions of a 19-tooth input
+    with torque order 22/7, gcd(19, 22/7) = 1/7); a float within 1e-9 of a fraction with a
+    denominator <= 1000 is that fraction (0.5, 1/3); a rounded irrational 3.14159 (the nearest
+    such fraction, 355/113, is 2.9e-6 off) and "314159/100000" are refused naming the key and
+    the value, not turned into a T of 203,948 revolutions."""
+    from geardyn.model.train import torque_order
+    from fractions import Fraction
+    cfg = _hunting_tooth_train(order="22/7")
+    cfg["mesh"], cfg["gear"], cfg["shaft"] = cfg["mesh"][:1], cfg["gear"][:2], []
+    cfg["train"]["output"] = "g1"
+    tr = geardyn.load(cfg).train
+    assert tr.periods() == {"mesh": [133], "torque": [22], "input_revolutions": Fraction(7)}
+    assert torque_order(0.5) == Fraction(1, 2) and torque_order(1 / 3) == Fraction(1, 3)
+    assert torque_order(22 / 7) == Fraction(22, 7)
+    for bad, msg in ((3.14159, r"'torque_harmonics\[0\] order' = 3\.14159 is not a fraction "
+                               r"with a denominator of at most 1000 \(the nearest, 355/113"),
+                     ("314159/100000", r"'torque_harmonics\[0\] order' = '314159/100000' has "
+                                       r"the denominator 100000"),
+                     ("pi", r"'torque_harmonics\[0\] order' must be a number or a fraction"),
+                     (-2.0, r"'torque_harmonics\[0\] order' must be > 0")):
+        cfg["train"]["torque_harmonics"] = [[bad, 2.0, 0.0]]
+        with pytest.raises(ConfigError, match=msg):
+            geardyn.load(cfg)
+
+
+def test_a_mesh_section_samples_once_per_cycle_of_that_mesh(tmp_path, capsys):
+    """section = "mesh:stage1" takes the Poincare section once per stage-1 cycle (T / 67 of the
+    two-stage example): its samples 67, 134 and 201 after a transient of 536 cycles are the
+    T-section's samples 1, 2, 3 after 8 T (the same instants), and the statistics over the same
+    201 cycles agree; periods and transient count stage-1 cycles (the default transient
+    ceil(500 x 67 / 67) = 500 cycles); rk4 and unknown meshes are refused, each naming what."""
+    model = geardyn.load("examples/two_stage.toml")
+    a = geardyn.simulate(model, speed=1500.0, periods=3, transient=8, lyapunov=False)
+    b = geardyn.simulate(model, speed=1500.0, periods=201, transient=536, lyapunov=False,
+                         section="mesh:stage1")
+    np.testing.assert_allclose(b.poincare[[66, 133, 200]], a.poincare, atol=1e-8)
+    np.testing.assert_allclose(b.poincare_time[[66, 133, 200]], a.poincare_time, rtol=1e-12)
+    assert b.mesh_period == pytest.approx(a.mesh_period / 67, rel=1e-14)
+    # the figure's time history: the last 10 cycles of each mesh (not of "periods" of T / 67)
+    panels = [ax for ax in b.plot().axes if "(a) time history" in ax.get_title()]
+    assert len(panels) == 2
+    for ax in panels:
+        assert ax.lines[0].get_xdata()[-1] == pytest.approx(10, rel=0.02)
+        assert ax.get_title().endswith("last 10 periods")
+    for ra, rb in zip(a.mesh_table(), b.mesh_table()):
+        for k in ("y_rms", "y_max", "y_min", "force_mean_N", "dte_ptp_um"):
+            assert rb[k] == pytest.approx(ra[k], rel=1e-8, abs=1e-9), k
+    s = b.summary
+    assert s["section"] == "mesh:stage1" and s["cycles_run"]["kept"] == {"stage1": 201,
+                                                                         "stage2": 69}
+    assert "once per cycle of mesh 'stage1' (67 per T" in s["period_T"]["note"]
+    assert a.summary["cycles_run"]["transient"] == {"stage1": 536, "stage2": 184}
+    from geardyn.simulate import default_transient
+    assert default_transient(model.system, 67) == 500 and default_transient(model.system) == 8
+    with pytest.raises(ConfigError, match="needs the adaptive method: rk4 restarts"):
+        geardyn.simulate(model, speed=1500.0, method="rk4", section="mesh:stage1")
+    with pytest.raises(ConfigError, match=r"unknown mesh 'stage3' \(meshes: stage1, stage2\)"):
+        geardyn.simulate(model, speed=1500.0, section="mesh:stage3")
+    # the command line states T before the run and takes --section
+    assert main(["simulate", "examples/two_stage.toml", "--speed", "1500", "--periods", "67",
+                 "--transient", "536", "--no-lyapunov", "--section", "mesh:stage1", "--out",
+                 str(tmp_path / "sec")]) == 0
+    out = capsys.readouterr()
+    assert ("two-stage: common period T = 67/21 = 3.19048 input revolutions; cycles per T: "
+            "stage1 67, stage2 23; the section is taken once per cycle of mesh stage1") in out.err
+    summary = json.loads((tmp_path / "sec" / "summary.json").read_text())
+    assert summary["periods"] == 67 and summary["section"] == "mesh:stage1"
+    assert main(["simulate", "examples/two_stage.toml", "--speed", "1500", "--section", "m1",
+                 "--out", str(tmp_path / "bad")]) == 2
+    assert "--section must be 'T'" in capsys.readouterr().err
+
+
+def test_a_memory_refusal_counts_periods_T(monkeypatch):
+    """A default simulate of the hunting-tooth train (77,653 stage-1 cycles per T) is refused on
+    memory before any work, saying "200 kept periods T" (not mesh periods) and offering the
+    mesh section; with it the same run plans a pair's size."""
+    from geardyn.numerics import memory
+    monkeypatch.setattr(memory, "physical_memory", lambda: 4 * 2 ** 30)  # a 4 GiB machine
+    with pytest.warns(UserWarning, match="common period T"):
+        model = geardyn.load(_hunting_tooth_train())
+    with pytest.raises(ConfigError, match=r"simulate \(200 kept periods T, a time series of 10 "
+                                          r"of them x 4969792 samples each\).*--section "
+                                          r"mesh:NAME"):
+        geardyn.simulate(model, speed=1000.0)
+    from geardyn.simulate import memory_estimate
+    assert memory_estimate("adaptive", 200, 200, 64, True, model.system.n_state) < 2 ** 28
+
+
+def test_a_sweep_takes_the_mesh_section_with_the_adaptive_method():
+    """sweep(section="mesh:stage1", method="adaptive") samples once per stage-1 cycle: samples
+    67, 134, 201 after 536 cycles are the once-per-T sweep's 3 samples after 8 T, and the
+    statistics over the same kept time agree; the dataset says so; rk4 is refused."""
+    model = geardyn.load("examples/two_stage.toml")
+    kw = dict(speed=(1500.0, 2500.0, 2), method="adaptive", lyapunov=False)
+    a = geardyn.sweep(model, periods=3, transient=8, samples=3, **kw)
+    b = geardyn.sweep(model, periods=201, transient=536, samples=201, section="mesh:stage1",
+                      **kw)
+    np.testing.assert_allclose(b["poincare_y"].values[..., [66, 133, 200]],
+                               a["poincare_y"].values, atol=1e-6)
+    np.testing.assert_allclose(b["y_rms"].values, a["y_rms"].values, rtol=1e-6)
+    np.testing.assert_allclose(b["force_mean_N"].values, a["force_mean_N"].values, rtol=1e-6)
+    assert b.attrs["section"].startswith("mesh:stage1: the Poincare samples once per cycle")
+    assert b["period"].attrs["units"] == "cycles of mesh 'stage1'"
+    with pytest.raises(ConfigError, match="needs method 'adaptive': rk4 restarts"):
+        geardyn.sweep(model, speed=(1500.0, 2500.0, 2), section="mesh:stage1")

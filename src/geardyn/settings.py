@@ -23,8 +23,12 @@ SIMULATE = MappingProxyType({
 
 #: ``geardyn.sweep`` / ``study`` / ``map`` and the sweeps of the paper report
 SWEEP = MappingProxyType({
-    "periods": 800,
-    "transient": 200,
+    "periods": 800,             # periods T kept per point (a train: see "train_min_periods")
+    "transient": 200,           # periods T discarded first (a train: ceil(200 / c) periods T)
+    # a train whose T holds c cycles of its fastest excitation keeps max(this, ceil(800 / c))
+    # periods T by default and discards ceil(200 / c): as many cycles as a pair's defaults,
+    # but never fewer Poincare samples than the 0-1 test needs
+    "train_min_periods": 100,
     "samples": 200,             # Poincare samples kept per point (at most the periods)
     "method": "rk4",
     "steps_per_period": 128,
@@ -48,6 +52,23 @@ SHOOTING = MappingProxyType({
     "transient": 200,           # periods before a 'transient' guess is taken
     "samples": 64,
 })
+
+#: a ``[physical]`` pair whose torques miss the steady balance T1/r1 = T2/r2 (the same tooth
+#: force from either gear) by more than this fraction is warned about when it is loaded; the
+#: seed paper's T1 = 93.73, T2 = 299.05 N m on r1 = 0.024667, r2 = 0.078697 m miss it by
+#: 5.4e-5 (the rounding of the printed values), well within
+TORQUE_BALANCE_RTOL = 1e-3
+
+#: a gear train whose common period T spans more than this many cycles of its fastest
+#: excitation (a mesh or a torque order) is warned about when it is loaded: every period T,
+#: Poincare sample and "period-n" then counts that many cycles (a hunting-tooth train
+#: 19/61 x 22/67 x 25/73: 77,653 stage-1 cycles per T)
+LONG_PERIOD_CYCLES = 1000
+#: a torque order given as a float is taken as the nearest fraction with a denominator of at
+#: most this (``fractions.Fraction.limit_denominator``) when it lies within
+#: ``TORQUE_ORDER_RTOL`` of it; otherwise it is refused (give it as a fraction "p/q")
+TORQUE_ORDER_MAX_DENOMINATOR = 1000
+TORQUE_ORDER_RTOL = 1e-9
 
 #: memory a single run may plan to use before it is refused (a fraction of the RAM)
 MEMORY_FRACTION = 0.5

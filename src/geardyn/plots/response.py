@@ -93,9 +93,11 @@ def _response_panels(resp, axs, m, last_periods, max_order, tag=""):
     # periods of the stored series: all kept ones, or the last ones of a long run
     stored = getattr(resp, "series_periods", None) or resp.periods
     # the last ``last_periods`` cycles of this mesh (a train's T spans several of them)
-    cycles = system.meshes[m].cycles
+    # ... per period of the samples (T, or one cycle of a mesh with a mesh section)
+    section = getattr(resp, "section_cycles", 1) or 1
+    cycles = system.meshes[m].cycles / section
     train = getattr(resp.model, "is_train", False)
-    n_last = min(last_periods * M // cycles, stored * M) + 1
+    n_last = min(int(last_periods * M // cycles), stored * M) + 1
     t = resp.time[-n_last:]
     Y, YD = resp.states[:, iy], resp.states[:, iv]
     y = Y[-n_last:]
@@ -113,14 +115,15 @@ def _response_panels(resp, axs, m, last_periods, max_order, tag=""):
     if b_um is not None:
         scaled_axis(ax, "y", b_um, "y [um]")
     shown = round((n_last - 1) * cycles / M)
-    ax.set_title(f"{tag}(a) time history, last {shown} mesh cycles ({cycles} per period T)"
+    per = "period T" if section == 1 else "section period"
+    ax.set_title(f"{tag}(a) time history, last {shown} mesh cycles ({cycles:g} per {per})"
                  if train else f"{tag}(a) time history, last {shown} periods")
     _few_ticks(ax.xaxis)
     ax = axs[0, 1]
     from ..analysis.spectrum import amplitude_spectrum
     order, amp = amplitude_spectrum(Y[:-1], M)
     # frequency over this mesh's own frequency
-    order = order / system.meshes[m].cycles
+    order = order / cycles
     sel = order <= max_order
     ax.plot(order[sel], amp[sel], lw=1.0, color="C1")
     ax.set_xlabel("frequency / mesh frequency")
