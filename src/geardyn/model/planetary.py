@@ -134,13 +134,14 @@ speed; and remove the rigid-body mode (one central member held, the other free).
 from __future__ import annotations
 
 import math
-import numbers
 import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..errors import ConfigError, unknown_key_message
+from .checks import config_table as _table
+from .checks import config_value as _value
 from .train_config import MESH_KEYS
 
 CENTRAL = ("sun", "ring", "carrier")
@@ -406,47 +407,6 @@ class PlanetarySet:
 
 
 # ---- the config ----------------------------------------------------------------------------
-def _value(where, key, v, kind):
-    if kind is float:
-        if isinstance(v, bool) or not isinstance(v, numbers.Real):
-            raise ConfigError(f"{where}: '{key}' must be a number, got {v!r}")
-        if not math.isfinite(v):
-            raise ConfigError(f"{where}: '{key}' must be finite, got {v!r}")
-        return float(v)
-    if kind is int:
-        if isinstance(v, bool) or not (isinstance(v, int) or (isinstance(v, float)
-                                                              and v.is_integer())):
-            raise ConfigError(f"{where}: '{key}' must be a whole number, got {v!r}")
-        return int(v)
-    if kind is bool:
-        if not isinstance(v, bool):
-            raise ConfigError(f"{where}: '{key}' must be true or false, got {v!r}")
-        return v
-    if kind is str:
-        if not isinstance(v, str):
-            raise ConfigError(f"{where}: '{key}' must be a string, got {v!r}")
-        return v
-    if kind is dict:
-        if not isinstance(v, dict):
-            raise ConfigError(f"{where}: '{key}' must be a table, got {v!r}")
-        return v
-    if not isinstance(v, list):
-        raise ConfigError(f"{where}: '{key}' must be a list, got {v!r}")
-    return v
-
-
-def _table(where, table, keys, required=()):
-    if not isinstance(table, dict):
-        raise ConfigError(f"{where} must be a table, got {table!r}")
-    for k in table:
-        if k not in keys:
-            raise ConfigError(unknown_key_message(k, keys, where))
-    missing = [k for k in required if k not in table]
-    if missing:
-        raise ConfigError(f"{where}: missing key '{missing[0]}'")
-    return {k: _value(where, k, v, keys[k]) for k, v in table.items()}
-
-
 def _member(where, name, table, lateral) -> CentralMember:
     keys = CARRIER_KEYS if name == "carrier" else GEAR_MEMBER_KEYS
     req = ("radius", "inertia") if name == "carrier" else ("teeth", "base_radius", "inertia")
