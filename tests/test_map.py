@@ -511,7 +511,7 @@ def test_train_map_colours_the_worst_mesh_and_prints_every_mesh(tmp_path, capsys
     m1[2, 0] = "double-sided"                              # m1 the worse
     syn = ds.assign(impact_regime_m1=(("value", "param"), m1),
                     impact_regime_m2=(("value", "param"), m2))
-    want = np.zeros((3, 2))
+    want = np.full((3, 2), float(names.index("no-impact")))
     want[0, 1] = want[2, 0] = names.index("double-sided")
     assert np.array_equal(regime_codes(syn), want)
     fig = plot_regime_map(syn)

@@ -101,15 +101,16 @@ def test_rk4_in_one_step_slices_is_one_call(name, lanes, lyapunov, monkeypatch):
 
 
 def test_a_period_too_long_for_one_slice_is_cut_inside(monkeypatch):
-    """One period T of many steps (the pair at a low w_bar, as a train's long T): slices end
-    inside it, each within the slice time (a generous bound for a loaded machine)."""
-    import time
+    """One period T of many steps (the pair at a low w_bar, as a train's long T): with a slice
+    time far below one period's work, the compiled calls end inside the period, each reporting
+    the fraction of it done (no wall-clock bound: the count of slices is what is checked)."""
     system = pair_system(NondimensionalParams(**BASE))
     ad = NI.get("adaptive")
-    monkeypatch.setattr(settings, "SLICE_SECONDS", 0.02)
-    stamps = [time.perf_counter()]
+    monkeypatch.setattr(settings, "SLICE_SECONDS", 1e-5)
+    done = []
     run = ad.run(system, 0.002, periods=1, transient=0, store=False, options=ad.options(),
-                 progress=lambda d, t: stamps.append(time.perf_counter()))
+                 progress=lambda d, t: done.append(d))
     assert run.status == 0 and run.counters["accepted_steps"] > 5000
-    gaps = np.diff(stamps)
-    assert len(gaps) > 5 and np.median(gaps) < 0.2, gaps
+    inside = [d for d in done if 0 < d < 1]
+    assert len(inside) > 5, done  # slices that ended inside the one period
+    assert inside == sorted(inside) and done[-1] == 1

@@ -858,7 +858,7 @@ def test_a_mesh_section_samples_once_per_cycle_of_that_mesh(tmp_path, capsys):
     assert len(panels) == 2
     for ax in panels:
         assert ax.lines[0].get_xdata()[-1] == pytest.approx(10, rel=0.02)
-        assert ax.get_title().endswith("last 10 periods")
+        assert ax.get_title().endswith("last 10 mesh cycles")
     for ra, rb in zip(a.mesh_table(), b.mesh_table()):
         for k in ("y_rms", "y_max", "y_min", "force_mean_N", "dte_ptp_um"):
             assert rb[k] == pytest.approx(ra[k], rel=1e-8, abs=1e-9), k

@@ -115,8 +115,8 @@ def _response_panels(resp, axs, m, last_periods, max_order, tag=""):
     if b_um is not None:
         scaled_axis(ax, "y", b_um, "y [um]")
     shown = round((n_last - 1) * cycles / M)
-    per = "period T" if section == 1 else "section period"
-    ax.set_title(f"{tag}(a) time history, last {shown} mesh cycles ({cycles:g} per {per})"
+    per = f" ({cycles:g} per period T)" if section == 1 else ""  # a mesh section: cycles
+    ax.set_title(f"{tag}(a) time history, last {shown} mesh cycles{per}"
                  if train else f"{tag}(a) time history, last {shown} periods")
     _few_ticks(ax.xaxis)
     ax = axs[0, 1]
