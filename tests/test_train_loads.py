@@ -57,7 +57,8 @@ def _gear(cfg, name):
 def _run(model, **kw):
     kw.setdefault("periods", 12)
     kw.setdefault("transient", 40)
-    return geardyn.simulate(model, speed=3000.0, method="rk4", **kw)
+    kw.setdefault("method", "adaptive")  # one compiled kernel for every run and the sweep
+    return geardyn.simulate(model, speed=3000.0, **kw)
 
 
 # ---- load torques: the static balance -------------------------------------------------------
@@ -154,7 +155,7 @@ def test_an_unloaded_output_has_no_dynamic_factor_and_no_contact(tmp_path):
     s = json.loads((tmp_path / "summary.json").read_text())
     assert s["meshes"][2]["dynamic_factor"] is None
     # a sweep says the same
-    ds = geardyn.sweep(m, speed=(3000.0, 3200.0, 2), periods=12, transient=40)
+    ds = geardyn.sweep(m, speed=(3000.0, 3200.0, 2), periods=12, transient=40, method="adaptive")
     assert np.isnan(ds["dynamic_factor"].sel(mesh="m3").values).all()
     assert np.isfinite(ds["dynamic_factor"].sel(mesh="m1").values).all()
     assert set(ds["impact_regime_m3"].values.ravel()) == {"no-contact"}
