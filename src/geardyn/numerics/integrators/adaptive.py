@@ -78,13 +78,6 @@ class Adaptive(Integrator):
                                 sweeps=True, sections=True)
     options_class = AdaptiveOptions
 
-    def memory_bytes(self, system, *, periods, options, store, lanes=1) -> int:
-        per_lane = 8 * system.n_state * (periods + 1)
-        if store:
-            per_lane += 8 * system.n_state * (periods * stats_samples(
-                options.samples_per_period * system.max_cycles) + 1)
-        return int(lanes * per_lane)
-
     def kernel_entries(self, lanes: int = 1, lyapunov: bool = False) -> tuple[str, ...]:
         return ("dp45_run",)
 

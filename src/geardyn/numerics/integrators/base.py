@@ -83,10 +83,6 @@ class Integrator:
         the last that many kept periods of the time series (default all)."""
         raise NotImplementedError
 
-    def memory_bytes(self, system, *, periods, options, store, lanes=1) -> int:
-        """What a run would hold in memory (the stored series dominate) [bytes]."""
-        return 0
-
     def kernel_entries(self, lanes: int = 1, lyapunov: bool = False) -> tuple[str, ...]:
         """Names of the compiled kernel functions a run of ``lanes`` lanes calls (for
         :func:`geardyn.numerics.compiled.is_compiled`)."""

@@ -107,13 +107,6 @@ class RK4(Integrator):
                                 sweeps=True)
     options_class = RK4Options
 
-    def memory_bytes(self, system, *, periods, options, store, lanes=1) -> int:
-        NT = steps_per_T(system, options.steps_per_period)
-        per_lane = 8 * system.n_state * (periods + 1)  # Poincare samples
-        if store:
-            per_lane += 8 * system.n_state * (periods * NT + 1)
-        return int(lanes * per_lane)
-
     def kernel_entries(self, lanes: int = 1, lyapunov: bool = False) -> tuple[str, ...]:
         return (f"rk4_run_w{BLOCK if lanes >= 4 else 1}{'t' if lyapunov else ''}",)
 

@@ -46,12 +46,6 @@ class Scipy(Integrator):
                                 sweeps=False)
     options_class = ScipyOptions
 
-    def memory_bytes(self, system, *, periods, options, store, lanes=1) -> int:
-        per = 8 * system.n_state * (periods + 1)
-        if store:
-            per += 3 * 8 * system.n_state * (periods * options.samples_per_period + 1)
-        return int(lanes * per)
-
     def kernel_entries(self, lanes: int = 1, lyapunov: bool = False) -> tuple[str, ...]:
         return ("rhs_mode",)
 
