@@ -53,6 +53,31 @@ SHOOTING = MappingProxyType({
     "samples": 64,
 })
 
+#: pseudo-arclength continuation of periodic orbits by shooting (``continue``); steps in the
+#: norm of (q [b], s), s the parameter's share of the requested range
+CONTINUATION = MappingProxyType({
+    "max_step": 0.05,           # largest arclength step
+    "max_param_step": 1.0 / 250,  # largest step of s (1/250 of the range)
+    "min_step": 1e-7,           # smallest arclength step before the branch stops
+    "max_points": 3000,
+    "fd_step": 1e-6,            # finite-difference step of the parameter derivative
+    "max_angle_deg": 20.0,      # largest turn of the tangent between two points
+    "switch_amplitude": 1e-2,   # first step along the critical eigenvector at a switch [b]
+})
+
+#: harmonic balance (``continuation.hb``): its own branch steps (an HB point is cheaper than a
+#: shooting one, so its parameter step is coarser: 1/200 of the range)
+HB = MappingProxyType({
+    "harmonics": 16,
+    "tol": 1e-10,               # Newton tolerance on the residual
+    "max_iter": 50,
+    "samples": 64,              # time samples per period of the alternating-frequency scheme
+    "max_step": 0.05,
+    "max_param_step": 1.0 / 200,
+    "min_step": 1e-7,
+    "max_points": 3000,
+})
+
 #: a ``[physical]`` pair whose torques miss the steady balance T1/r1 = T2/r2 (the same tooth
 #: force from either gear) by more than this fraction is warned about when it is loaded; the
 #: seed paper's T1 = 93.73, T2 = 299.05 N m on r1 = 0.024667, r2 = 0.078697 m miss it by

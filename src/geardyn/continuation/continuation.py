@@ -35,6 +35,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from .. import settings
 from ..errors import ConfigError, GeardynError, IntegrationError
 from ..model.config import model_with_param
 from ..model.params import Model
@@ -65,12 +66,12 @@ from .shooting import (
     orbit_from_eval,
 )
 
-DEFAULT_MAX_STEP = 0.05
-DEFAULT_MAX_PARAM_STEP = 1.0 / 250
-DEFAULT_MIN_STEP = 1e-7
-DEFAULT_MAX_POINTS = 3000
-DEFAULT_FD_STEP = 1e-6
-DEFAULT_MAX_ANGLE_DEG = 20.0
+DEFAULT_MAX_STEP = settings.CONTINUATION["max_step"]
+DEFAULT_MAX_PARAM_STEP = settings.CONTINUATION["max_param_step"]
+DEFAULT_MIN_STEP = settings.CONTINUATION["min_step"]
+DEFAULT_MAX_POINTS = settings.CONTINUATION["max_points"]
+DEFAULT_FD_STEP = settings.CONTINUATION["fd_step"]
+DEFAULT_MAX_ANGLE_DEG = settings.CONTINUATION["max_angle_deg"]
 CORRECTOR_ITER = 8
 #: a located period-doubling or branch point whose critical multiplier is farther than this
 #: from -1 or +1 was not located: the test function jumped between its two neighbours instead
@@ -94,7 +95,7 @@ def _grazing_of(kind: str) -> tuple[int, str] | None:
     _, mi, flank = kind.split("/")
     return int(mi), flank
 #: branch switching: the amplitude of the first step along the critical eigenvector [b]
-DEFAULT_SWITCH_AMPLITUDE = 1e-2
+DEFAULT_SWITCH_AMPLITUDE = settings.CONTINUATION["switch_amplitude"]
 #: dense bifurcations near a grazing (:func:`group_bifurcations`): the located points next to
 #: a grazing along the branch, each within this fraction of the requested range of the
 #: grazing's value, ...

@@ -78,6 +78,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import settings
 from ..errors import ConfigError, GeardynError
 from ..model import operating_point
 from ..model.system import GearSystem, as_system
@@ -85,14 +86,14 @@ from ..model.params import Model
 from .engine import Engine, Residual
 from .output import SavedResult, provenance, series_variables, write_series_csv
 
-DEFAULT_HARMONICS = 16
-DEFAULT_TOL = 1e-10
-DEFAULT_MAX_ITER = 50
-DEFAULT_SAMPLES = 64
-DEFAULT_MAX_STEP = 0.05
-DEFAULT_MAX_PARAM_STEP = 1.0 / 200
-DEFAULT_MIN_STEP = 1e-7
-DEFAULT_MAX_POINTS = 3000
+DEFAULT_HARMONICS = settings.HB["harmonics"]
+DEFAULT_TOL = settings.HB["tol"]
+DEFAULT_MAX_ITER = settings.HB["max_iter"]
+DEFAULT_SAMPLES = settings.HB["samples"]
+DEFAULT_MAX_STEP = settings.HB["max_step"]
+DEFAULT_MAX_PARAM_STEP = settings.HB["max_param_step"]
+DEFAULT_MIN_STEP = settings.HB["min_step"]
+DEFAULT_MAX_POINTS = settings.HB["max_points"]
 CORRECTOR_ITER = 10
 
 
