@@ -6,11 +6,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..analysis.classify import IMPACT_REGIMES
 from .common import fit_title, new_figure
 
-#: impact regimes in the order of their colour codes, with their colours
-REGIMES = (("no-contact", "#cfe3f3"), ("no-impact", "#b9dfb0"), ("single-sided", "#f6c667"),
-           ("double-sided", "#e0605a"), ("failed", "#9a9a9a"))
+#: impact regimes in the order of their colour codes (classify's order of severity, then
+#: failed points), with their colours
+REGIMES = tuple(zip(IMPACT_REGIMES + ("failed",),
+                    ("#cfe3f3", "#b9dfb0", "#f6c667", "#e0605a", "#9a9a9a"), strict=True))
 HATCH = "///"
 NOT_PERIODIC = "not periodic (quasi-periodic, chaotic or non-periodic)"
 
